@@ -1,0 +1,89 @@
+"""The ``sts-studio`` command line.
+
+Subcommands are declared in each package's light-weight ``commands`` module
+(``sim.commands``, ``backend.commands``, ``models.commands``,
+``studio.commands``) as :class:`Command` rows; the module that does the work
+is imported only when its command runs, so ``sts-studio --help`` is fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import os
+import sys
+import typing
+from collections.abc import Sequence
+
+from studio.commandtable import Command
+from studio.configs import ConfigError, add_config_arguments, config_from_namespace
+
+COMMAND_MODULES = ("sim.commands", "backend.commands", "models.commands", "studio.commands")
+
+
+def all_commands() -> list[Command]:
+    rows: list[Command] = []
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name != name:
+                raise
+            continue
+        rows.extend(module.COMMANDS)
+    return sorted(rows, key=lambda c: c.name)
+
+
+def _usage(commands: list[Command]) -> str:
+    width = max(len(c.name) for c in commands) if commands else 10
+    lines = ["usage: sts-studio COMMAND [options]   (sts-studio COMMAND --help for its options)", ""]
+    lines.append("commands:")
+    lines += [f"  {c.name.ljust(width)}  {c.help}" for c in commands]
+    return "\n".join(lines)
+
+
+def _resolve(spec: str) -> typing.Any:
+    module, _, attr = spec.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    logging.basicConfig(
+        level=os.environ.get("STS_STUDIO_LOG", "INFO").upper(),
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    commands = all_commands()
+    by_words = {tuple(c.name.split()): c for c in commands}
+    chosen: Command | None = None
+    for n in range(min(3, len(args)), 0, -1):
+        if tuple(args[:n]) in by_words:
+            chosen = by_words[tuple(args[:n])]
+            args = args[n:]
+            break
+    if chosen is None:
+        if not args or args[0] in ("-h", "--help", "help"):
+            print(_usage(commands))
+            return 0
+        print(f"sts-studio: unknown command {' '.join(args[:2])!r}\n", file=sys.stderr)
+        print(_usage(commands), file=sys.stderr)
+        return 2
+    config_cls = _resolve(chosen.config)
+    parser = argparse.ArgumentParser(prog=f"sts-studio {chosen.name}", description=chosen.help)
+    add_config_arguments(parser, config_cls)
+    ns = parser.parse_args(args)
+    try:
+        config = config_from_namespace(config_cls, ns)
+        result = _resolve(chosen.run)(config)
+    except ConfigError as exc:
+        parser.exit(2, f"sts-studio {chosen.name}: error: {exc}\n")
+    except KeyboardInterrupt:
+        return 130
+    return int(result or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
