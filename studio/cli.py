@@ -1,8 +1,8 @@
 """The ``sts-studio`` command line.
 
 Subcommands are declared in each package's light-weight ``commands`` module
-(``sim.commands``, ``backend.commands``, ``models.commands``,
-``studio.commands``) as :class:`Command` rows; the module that does the work
+(``sim.commands``, ``backend.sts.commands``, ``backend.commands``,
+``models.commands``, ``studio.commands``) as :class:`Command` rows; the module that does the work
 is imported only when its command runs, so ``sts-studio --help`` is fast.
 """
 
@@ -19,7 +19,13 @@ from collections.abc import Sequence
 from studio.commandtable import Command
 from studio.configs import ConfigError, add_config_arguments, config_from_namespace
 
-COMMAND_MODULES = ("sim.commands", "backend.commands", "models.commands", "studio.commands")
+COMMAND_MODULES = (
+    "sim.commands",
+    "backend.sts.commands",
+    "backend.commands",
+    "models.commands",
+    "studio.commands",
+)
 
 
 def all_commands() -> list[Command]:
