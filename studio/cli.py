@@ -34,8 +34,8 @@ def all_commands() -> list[Command]:
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
-            if exc.name != name:
-                raise
+            if exc.name is None or not name.startswith(exc.name):
+                raise  # a real import error inside an existing command table
             continue
         rows.extend(module.COMMANDS)
     return sorted(rows, key=lambda c: c.name)
