@@ -21,6 +21,7 @@ from studio.configs import ConfigError, add_config_arguments, config_from_namesp
 
 COMMAND_MODULES = (
     "sim.commands",
+    "sim.sts.commands",
     "backend.sts.commands",
     "backend.commands",
     "models.commands",

@@ -1,0 +1,132 @@
+"""Cartesian impedance control of the Panda, evaluated every physics step (500 Hz).
+
+    tau = J^T (K e - D xdot) + N (Kq (q0 - q) - Dq qdot) + c(q, qdot)
+
+with e the pose error of site ``tool`` (position in m, rotation as a rotation vector
+in rad, both in the world frame), xdot = J qdot, N = I - J^T (J J^T)^-1 J the
+null-space projector of the (non-dynamically-consistent) pseudo-inverse, and c the
+gravity and Coriolis terms from MuJoCo (``qfrc_bias``). Torques are clipped by the
+actuators' ctrlrange (87 Nm joints 1-4, 12 Nm joints 5-7).
+
+Gains are Polymetis' defaults used by the released system (DESIGN.md section 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+ARM_DOF = 7
+
+
+@dataclass(frozen=True)
+class ImpedanceGains:
+    """Diagonal gains. Translational in N/m and N s/m, rotational in Nm/rad and Nm s/rad,
+    joint-space (null-space) in Nm/rad and Nm s/rad."""
+
+    k_trans: float = 750.0
+    k_rot: float = 15.0
+    d_trans: float = 37.0
+    d_rot: float = 2.0
+    k_null: tuple[float, ...] = (40.0, 30.0, 50.0, 25.0, 35.0, 25.0, 10.0)
+    d_null: tuple[float, ...] = (4.0, 6.0, 5.0, 5.0, 3.0, 2.0, 1.0)
+
+
+#: The replay / policy stiffness (the released system's values).
+STIFF = ImpedanceGains()
+#: Freedrive: gravity-compensated and nearly limp, with a little damping so that a
+#: released arm comes to rest instead of drifting.
+FREEDRIVE = ImpedanceGains(
+    k_trans=0.0,
+    k_rot=0.0,
+    d_trans=2.0,
+    d_rot=0.05,
+    k_null=(0.0,) * 7,
+    d_null=(0.3, 0.3, 0.3, 0.3, 0.1, 0.1, 0.05),
+)
+
+
+class ImpedanceController:
+    """Holds the desired ("carrot") pose and computes joint torques for one MjData.
+
+    Call :meth:`compute` after ``mj_step1`` (kinematics of the current state are then
+    up to date) and before ``mj_step2``. Only the first 7 dofs (the arm) are driven.
+
+    Per-step cost matters (the controller runs 500 times per simulated second), so the
+    arrays are views bound to ``data`` once and the null-space projector
+    J^T (J J^T)^-1 J is refreshed every ``projector_every`` steps (the arm moves
+    less than 0.1 mm between refreshes at the speeds it is commanded to).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        gains: ImpedanceGains = STIFF,
+        site: str = "tool",
+        projector_every: int = 5,
+    ) -> None:
+        self.model = model
+        self.data = data
+        self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+        if self.site_id < 0:
+            raise ValueError(f"model has no site named {site!r}")
+        self.projector_every = max(1, int(projector_every))
+        self._jac_full = np.zeros((6, model.nv))
+        self._jac = self._jac_full[:, :ARM_DOF]
+        self._quat = np.zeros(4)
+        self._err_rot = np.zeros(3)
+        self._err = np.zeros(6)
+        self._wrench = np.zeros(6)
+        self._proj = np.zeros((ARM_DOF, ARM_DOF))
+        self._count = 0
+        self._qpos = data.qpos[:ARM_DOF]
+        self._qvel = data.qvel[:ARM_DOF]
+        self._bias = data.qfrc_bias[:ARM_DOF]
+        self._xpos = data.site_xpos[self.site_id]
+        self._xmat = data.site_xmat[self.site_id]
+        self.desired_pos = np.zeros(3)
+        self.desired_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self.null_target = np.zeros(ARM_DOF)
+        self.set_gains(gains)
+
+    def set_gains(self, gains: ImpedanceGains) -> None:
+        self.gains = gains
+        self._k = np.array([gains.k_trans] * 3 + [gains.k_rot] * 3)
+        self._d = np.array([gains.d_trans] * 3 + [gains.d_rot] * 3)
+        self._kq = np.array(gains.k_null, float)
+        self._dq = np.array(gains.d_null, float)
+        self._count = 0
+
+    def pose_error(self) -> np.ndarray:
+        """(6,) world-frame error desired - measured: position (m), rotation vector (rad)."""
+        err = self._err
+        np.subtract(self.desired_pos, self._xpos, out=err[:3])
+        mujoco.mju_mat2Quat(self._quat, self._xmat)
+        # mju_subQuat gives the error in the measured tool frame; rotate it to world.
+        mujoco.mju_subQuat(self._err_rot, self.desired_quat, self._quat)
+        mujoco.mju_rotVecQuat(err[3:], self._err_rot, self._quat)
+        return err
+
+    def compute(self) -> np.ndarray:
+        """(7,) joint torques in Nm (before actuator clipping)."""
+        jf = self._jac_full
+        mujoco.mj_jacSite(self.model, self.data, jf[:3], jf[3:], self.site_id)
+        jac = self._jac
+        qd = self._qvel
+        wrench = self._wrench
+        np.multiply(self._k, self.pose_error(), out=wrench)
+        wrench -= self._d * (jac @ qd)
+        tau = jac.T @ wrench
+        tau += self._bias
+        tau_null = self._kq * (self.null_target - self._qpos) - self._dq * qd
+        if self._count % self.projector_every == 0:
+            jjt = jac @ jac.T
+            jjt[np.diag_indices(6)] += 1e-6
+            self._proj = jac.T @ np.linalg.solve(jjt, jac)
+        self._count += 1
+        tau += tau_null
+        tau -= self._proj @ tau_null
+        return tau
