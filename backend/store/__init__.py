@@ -1,0 +1,84 @@
+"""The episode store: one SQLite file (WAL) under the data folder.
+
+Usage::
+
+    from backend import store as st
+
+    s = st.Store.open_in(data_dir)            # or st.Store.open(path)
+    ep = st.begin_episode(s, kind="raw", task="FlatHandleOpen", seed=3)
+    st.append_step(s, episode_id=ep.id, t=0.0, measured_pose=p, desired_pose=p,
+                   sts_mode="tactile", wrench=f, images={"wrist": rgb, "sts": sts})
+    st.finish_episode(s, episode_id=ep.id, outcome="success")
+    page = st.list_episodes(s, kind="raw", order="failed_first", limit=20)
+
+Every data function is keyword-only and takes the store first. Errors:
+:mod:`backend.store.errors` (NotFound, InvalidValue, Conflict, SchemaTooNew).
+"""
+
+from backend.store.database import DEFAULT_FILE_NAME, Store
+from backend.store.episodes import (
+    EpisodeFilter,
+    annotate_episode,
+    delete_episode,
+    get_episode,
+    list_episodes,
+    restore_episode,
+)
+from backend.store.errors import (
+    Conflict,
+    EpisodeClosed,
+    InvalidValue,
+    NotFound,
+    SchemaError,
+    SchemaTooNew,
+    StoreClosed,
+    StoreError,
+)
+from backend.store.recording import (
+    INTERRUPTED,
+    abort_episode,
+    append_step,
+    begin_episode,
+    finish_episode,
+    recover_interrupted,
+)
+from backend.store.records import Calibration, Dataset, Episode, Frame, Job, Model, Page, Step
+from backend.store.schema import SCHEMA_VERSION
+from backend.store.steps import frame_index, get_frame, get_steps
+
+__all__ = [
+    "DEFAULT_FILE_NAME",
+    "INTERRUPTED",
+    "SCHEMA_VERSION",
+    "Calibration",
+    "Conflict",
+    "Dataset",
+    "Episode",
+    "EpisodeClosed",
+    "EpisodeFilter",
+    "Frame",
+    "InvalidValue",
+    "Job",
+    "Model",
+    "NotFound",
+    "Page",
+    "SchemaError",
+    "SchemaTooNew",
+    "Step",
+    "Store",
+    "StoreClosed",
+    "StoreError",
+    "abort_episode",
+    "annotate_episode",
+    "append_step",
+    "begin_episode",
+    "delete_episode",
+    "finish_episode",
+    "frame_index",
+    "get_episode",
+    "get_frame",
+    "get_steps",
+    "list_episodes",
+    "recover_interrupted",
+    "restore_episode",
+]

@@ -1,0 +1,72 @@
+"""Errors raised by the episode store.
+
+The HTTP layer maps them by class: :class:`NotFound` -> 404,
+:class:`InvalidValue` -> 422, :class:`Conflict` -> 409. Every message names
+what was wrong and, where there is a short list, what would be valid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class StoreError(Exception):
+    """Base class of everything the store raises on purpose."""
+
+
+class NotFound(StoreError, LookupError):
+    """An id or name does not exist in the store."""
+
+    def __init__(self, what: str, key: object) -> None:
+        self.what = what
+        self.key = key
+        super().__init__(f"{what} {key!r} not found")
+
+
+class InvalidValue(StoreError, ValueError):
+    """A value given to the store is not allowed; the message says what is."""
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        super().__init__(f"{field}: {message}")
+
+    @classmethod
+    def choice(cls, field: str, value: object, valid: Iterable[object]) -> InvalidValue:
+        shown = ", ".join(repr(v) for v in valid)
+        return cls(field, f"{value!r} is not valid; valid values: {shown}")
+
+
+class Conflict(StoreError):
+    """The request is well formed but the record is in the wrong state for it."""
+
+
+class EpisodeClosed(Conflict):
+    """Steps or recording fields were sent to an episode that is no longer recording."""
+
+    def __init__(self, episode_id: int, status: str) -> None:
+        self.episode_id = episode_id
+        self.status = status
+        super().__init__(
+            f"episode {episode_id} is {status}, not recording; committed episodes never change "
+            "(only labels, notes, the review flag and soft delete)"
+        )
+
+
+class SchemaError(StoreError):
+    """The database file's schema cannot be used by this version of the studio."""
+
+
+class SchemaTooNew(SchemaError):
+    """The file was written by a newer studio; we refuse to touch it."""
+
+    def __init__(self, path: object, found: int, supported: int) -> None:
+        self.found = found
+        self.supported = supported
+        super().__init__(
+            f"store {path} has schema version {found}, newer than this studio supports "
+            f"({supported}); upgrade sts-studio or use another data folder (--data)"
+        )
+
+
+class StoreClosed(StoreError):
+    """The store was used after :meth:`Store.close`."""

@@ -1,0 +1,218 @@
+"""The store's schema as an ordered list of migrations (``PRAGMA user_version``).
+
+A migration, once released, is never edited: a change to the schema is a new
+entry at the end. :func:`migrate` brings a file up to :data:`SCHEMA_VERSION`
+inside one ``BEGIN IMMEDIATE`` transaction, so two processes opening the same
+old file at once migrate it exactly once, and refuses a file from a newer
+studio (:class:`~backend.store.errors.SchemaTooNew`).
+
+Conventions: JSON columns hold TEXT written by :mod:`json` (lists of floats
+for poses, objects for settings); poses are ``[x, y, z, qw, qx, qy, qz]``
+(m, quaternion wxyz, robot base frame); timestamps are ISO 8601 UTC text.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import sqlite_utils
+
+from backend.store.errors import SchemaTooNew
+
+log = logging.getLogger(__name__)
+
+_V1 = """
+CREATE TABLE calibrations (
+    id INTEGER PRIMARY KEY,
+    version INTEGER NOT NULL UNIQUE,
+    created_at TEXT NOT NULL,
+    params TEXT NOT NULL,
+    fit_report TEXT NOT NULL DEFAULT '{}',
+    active INTEGER NOT NULL DEFAULT 0 CHECK (active IN (0, 1)),
+    notes TEXT NOT NULL DEFAULT ''
+);
+CREATE UNIQUE INDEX calibrations_one_active ON calibrations (active) WHERE active = 1;
+CREATE TABLE calibration_plots (
+    calibration_id INTEGER NOT NULL REFERENCES calibrations (id),
+    name TEXT NOT NULL,
+    png BLOB NOT NULL,
+    PRIMARY KEY (calibration_id, name)
+);
+CREATE TABLE jobs (
+    id INTEGER PRIMARY KEY,
+    kind TEXT NOT NULL,
+    config TEXT NOT NULL,
+    status TEXT NOT NULL DEFAULT 'queued'
+        CHECK (status IN ('queued', 'running', 'succeeded', 'failed', 'cancelled')),
+    progress REAL NOT NULL DEFAULT 0 CHECK (progress >= 0 AND progress <= 1),
+    message TEXT NOT NULL DEFAULT '',
+    pid INTEGER,
+    log_path TEXT,
+    cancel_requested INTEGER NOT NULL DEFAULT 0 CHECK (cancel_requested IN (0, 1)),
+    created_at TEXT NOT NULL,
+    started_at TEXT,
+    ended_at TEXT,
+    result TEXT
+);
+CREATE INDEX jobs_status ON jobs (status, id);
+CREATE TABLE models (
+    id INTEGER PRIMARY KEY,
+    job_id INTEGER REFERENCES jobs (id),
+    dataset TEXT NOT NULL,
+    observation_set TEXT NOT NULL,
+    profile TEXT NOT NULL,
+    seed INTEGER,
+    calibration_id INTEGER REFERENCES calibrations (id),
+    checkpoint_path TEXT NOT NULL,
+    metrics TEXT NOT NULL DEFAULT '{}',
+    created_at TEXT NOT NULL
+);
+CREATE INDEX models_dataset ON models (dataset);
+CREATE INDEX models_job ON models (job_id);
+CREATE TABLE episodes (
+    id INTEGER PRIMARY KEY,
+    kind TEXT NOT NULL CHECK (kind IN ('raw', 'replay', 'calibration', 'rollout')),
+    task TEXT NOT NULL,
+    parent_id INTEGER REFERENCES episodes (id),
+    start_joints TEXT,
+    start_tool_pose TEXT,
+    seed INTEGER,
+    settings TEXT NOT NULL DEFAULT '{}',
+    calibration_id INTEGER REFERENCES calibrations (id),
+    policy_id INTEGER REFERENCES models (id),
+    outcome TEXT NOT NULL DEFAULT 'unknown' CHECK (outcome IN ('success', 'failure', 'unknown')),
+    failure_reason TEXT,
+    labels TEXT NOT NULL DEFAULT '[]',
+    notes TEXT NOT NULL DEFAULT '',
+    review INTEGER NOT NULL DEFAULT 0 CHECK (review IN (0, 1)),
+    status TEXT NOT NULL DEFAULT 'recording'
+        CHECK (status IN ('recording', 'complete', 'aborted', 'deleted')),
+    abort_reason TEXT,
+    deleted_reason TEXT,
+    created_at TEXT NOT NULL,
+    ended_at TEXT,
+    step_count INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX episodes_status_kind ON episodes (status, kind);
+CREATE INDEX episodes_task ON episodes (task);
+CREATE INDEX episodes_parent ON episodes (parent_id);
+CREATE INDEX episodes_outcome ON episodes (outcome);
+CREATE TABLE steps (
+    episode_id INTEGER NOT NULL REFERENCES episodes (id),
+    idx INTEGER NOT NULL,
+    t REAL NOT NULL,
+    joints TEXT,
+    measured_pose TEXT NOT NULL,
+    desired_pose TEXT NOT NULL,
+    action TEXT,
+    sts_mode TEXT NOT NULL CHECK (sts_mode IN ('visual', 'tactile')),
+    mode_label TEXT CHECK (mode_label IS NULL OR mode_label IN ('visual', 'tactile')),
+    wrench TEXT,
+    contact INTEGER NOT NULL DEFAULT 0 CHECK (contact IN (0, 1)),
+    ground_truth TEXT,
+    PRIMARY KEY (episode_id, idx)
+) WITHOUT ROWID;
+CREATE TABLE frames (
+    id INTEGER PRIMARY KEY,
+    episode_id INTEGER NOT NULL REFERENCES episodes (id),
+    idx INTEGER NOT NULL,
+    camera TEXT NOT NULL,
+    format TEXT NOT NULL CHECK (format IN ('png', 'jpeg')),
+    height INTEGER NOT NULL,
+    width INTEGER NOT NULL,
+    channels INTEGER NOT NULL,
+    data BLOB NOT NULL,
+    UNIQUE (episode_id, idx, camera)
+);
+CREATE TABLE datasets (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL UNIQUE,
+    description TEXT NOT NULL DEFAULT '',
+    episode_ids TEXT NOT NULL,
+    query TEXT,
+    calibration_id INTEGER REFERENCES calibrations (id),
+    created_at TEXT NOT NULL
+);
+CREATE TRIGGER steps_only_while_recording BEFORE INSERT ON steps
+WHEN (SELECT status FROM episodes WHERE id = NEW.episode_id) IS NOT 'recording'
+BEGIN SELECT RAISE(ABORT, 'steps can only be added to an episode that is recording'); END;
+CREATE TRIGGER frames_only_while_recording BEFORE INSERT ON frames
+WHEN (SELECT status FROM episodes WHERE id = NEW.episode_id) IS NOT 'recording'
+BEGIN SELECT RAISE(ABORT, 'frames can only be added to an episode that is recording'); END;
+CREATE TRIGGER steps_never_change BEFORE UPDATE ON steps
+BEGIN SELECT RAISE(ABORT, 'recorded steps never change'); END;
+CREATE TRIGGER steps_never_deleted BEFORE DELETE ON steps
+BEGIN SELECT RAISE(ABORT, 'recorded steps are never deleted (episodes are soft-deleted)'); END;
+CREATE TRIGGER frames_never_change BEFORE UPDATE ON frames
+BEGIN SELECT RAISE(ABORT, 'recorded frames never change'); END;
+CREATE TRIGGER frames_never_deleted BEFORE DELETE ON frames
+BEGIN SELECT RAISE(ABORT, 'recorded frames are never deleted (episodes are soft-deleted)'); END;
+CREATE TRIGGER episodes_never_deleted BEFORE DELETE ON episodes
+BEGIN SELECT RAISE(ABORT, 'episodes are soft-deleted (status deleted), never removed'); END;
+CREATE TRIGGER episodes_committed_never_change
+BEFORE UPDATE OF kind, task, parent_id, start_joints, start_tool_pose, seed, settings,
+    calibration_id, policy_id, created_at, ended_at, step_count, abort_reason ON episodes
+WHEN OLD.status IS NOT 'recording'
+BEGIN SELECT RAISE(ABORT, 'a committed episode never changes, except its labels'); END;
+CREATE TRIGGER episodes_status_moves BEFORE UPDATE OF status ON episodes
+WHEN OLD.status IS NOT 'recording' AND NEW.status = 'recording'
+BEGIN SELECT RAISE(ABORT, 'a committed episode cannot go back to recording'); END;
+"""
+
+# v2: remember which process records an episode, so that a second process
+# opening the store (a job, the CLI) does not abort a recording still alive.
+_V2 = """
+ALTER TABLE episodes ADD COLUMN recorder_pid INTEGER;
+ALTER TABLE episodes ADD COLUMN recorder_start TEXT;
+CREATE INDEX episodes_recording ON episodes (status) WHERE status = 'recording';
+"""
+
+
+@dataclass(frozen=True)
+class Migration:
+    version: int
+    description: str
+    apply: Callable[[sqlite_utils.Database], None]
+
+
+def _script(sql: str) -> Callable[[sqlite_utils.Database], None]:
+    def apply(db: sqlite_utils.Database) -> None:
+        db.executescript(sql)
+
+    return apply
+
+
+MIGRATIONS: tuple[Migration, ...] = (
+    Migration(1, "episodes, steps, frames, calibrations, datasets, jobs, models", _script(_V1)),
+    Migration(2, "recorder process identity on episodes", _script(_V2)),
+)
+SCHEMA_VERSION = MIGRATIONS[-1].version
+
+
+def user_version(db: sqlite_utils.Database) -> int:
+    return int(db.execute("PRAGMA user_version").fetchone()[0])
+
+
+def migrate(db: sqlite_utils.Database, *, path: object, upto: int = SCHEMA_VERSION) -> int:
+    """Apply the missing migrations up to ``upto``; return the version before.
+
+    ``db`` must be in autocommit mode (no open transaction). Raises
+    SchemaTooNew when the file is newer than :data:`SCHEMA_VERSION`.
+    """
+    db.execute("BEGIN IMMEDIATE")
+    try:
+        found = user_version(db)
+        if found > SCHEMA_VERSION:
+            raise SchemaTooNew(path, found, SCHEMA_VERSION)
+        for m in MIGRATIONS:
+            if found < m.version <= upto:
+                log.info("store %s: migrating to schema %d (%s)", path, m.version, m.description)
+                m.apply(db)
+                db.execute(f"PRAGMA user_version = {int(m.version)}")
+        db.execute("COMMIT")
+    except BaseException:
+        db.rollback()
+        raise
+    return found

@@ -1,0 +1,115 @@
+"""Reading an episode's steps (signals, optionally with decoded frames) and single frames.
+
+Frames live in their own table, keyed by (episode, step index, camera):
+reading signals never touches image bytes, and a viewer scrubbing through
+an episode fetches one encoded frame at a time (:func:`get_frame`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from backend.store import values as v
+from backend.store.database import Store
+from backend.store.episodes import require_episode
+from backend.store.errors import InvalidValue, NotFound
+from backend.store.images import MEDIA_TYPES, decode
+from backend.store.records import Frame, Step
+
+_STEP_COLUMNS = (
+    "idx, t, joints, measured_pose, desired_pose, action, sts_mode, mode_label, wrench,"
+    " contact, ground_truth"
+)
+
+
+def get_steps(
+    store: Store,
+    *,
+    episode_id: int,
+    images: bool = False,
+    cameras: tuple[str, ...] = v.CAMERAS,
+    start: int = 0,
+    stop: int | None = None,
+) -> list[Step]:
+    """Steps ``start <= index < stop`` of an episode, in order.
+
+    images: also decode each step's frames into ``Step.images`` (camera ->
+    (H, W, 3) uint8 RGB) for the given ``cameras``.
+    """
+    for camera in cameras:
+        v.choice("cameras", camera, v.CAMERAS)
+    if start < 0 or (stop is not None and stop < start):
+        raise InvalidValue("start/stop", f"need 0 <= start <= stop, got {start}, {stop}")
+    db = store.db
+    with db.atomic():  # one snapshot for steps and frames
+        require_episode(db, episode_id)
+        end = stop if stop is not None else 2**62
+        rows = db.execute(
+            f"SELECT {_STEP_COLUMNS} FROM steps WHERE episode_id = ? AND idx >= ? AND idx < ?"
+            " ORDER BY idx",
+            (episode_id, start, end),
+        ).fetchall()
+        frames: dict[int, dict[str, Any]] = {}
+        if images and rows and cameras:
+            marks = ",".join("?" * len(cameras))
+            for idx, camera, channels, data in db.execute(
+                "SELECT idx, camera, channels, data FROM frames WHERE episode_id = ?"
+                f" AND idx >= ? AND idx < ? AND camera IN ({marks})",
+                (episode_id, start, end, *cameras),
+            ):
+                frames.setdefault(idx, {})[camera] = (channels, data)
+    out = []
+    for r in rows:
+        decoded = {cam: decode(data, ch) for cam, (ch, data) in frames.get(r[0], {}).items()}
+        out.append(
+            Step(
+                episode_id=episode_id,
+                index=r[0],
+                t=r[1],
+                joints=v.from_json(r[2]),
+                measured_pose=v.from_json(r[3]),
+                desired_pose=v.from_json(r[4]),
+                action=v.from_json(r[5]),
+                sts_mode=r[6],
+                mode_label=r[7],
+                wrench=v.from_json(r[8]),
+                contact=bool(r[9]),
+                ground_truth=v.from_json(r[10]),
+                images=decoded,
+            )
+        )
+    return out
+
+
+def get_frame(store: Store, *, episode_id: int, index: int, camera: str) -> Frame:
+    """One encoded frame (PNG or JPEG bytes; ``media_type`` for HTTP)."""
+    v.choice("camera", camera, v.CAMERAS)
+    db = store.db
+    row = db.execute(
+        "SELECT format, height, width, channels, data FROM frames"
+        " WHERE episode_id = ? AND idx = ? AND camera = ?",
+        (episode_id, index, camera),
+    ).fetchone()
+    if row is None:
+        episode = require_episode(db, episode_id)
+        if not 0 <= index < episode["step_count"]:
+            raise NotFound(
+                f"step of episode {episode_id} (valid 0..{episode['step_count'] - 1})", index
+            )
+        raise NotFound(f"{camera} frame of episode {episode_id} step", index)
+    fmt, height, width, channels, data = row
+    return Frame(
+        episode_id, index, camera, fmt, MEDIA_TYPES[fmt], height, width, channels, bytes(data)
+    )
+
+
+def frame_index(store: Store, *, episode_id: int) -> list[tuple[int, str, str]]:
+    """(step index, camera, format) of every stored frame of an episode, in order."""
+    require_episode(store.db, episode_id)
+    return [
+        (r[0], r[1], r[2])
+        for r in store.db.execute(
+            "SELECT idx, camera, format FROM frames WHERE episode_id = ? ORDER BY idx, camera",
+            (episode_id,),
+        )
+    ]

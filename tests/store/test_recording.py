@@ -1,0 +1,74 @@
+"""Recording episodes: what goes in comes back, and committed episodes never change."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from backend import store as st
+from tests.store.helpers import JOINTS, POSE, record, sts_image, wrist_image
+
+
+def test_recorded_episode_reads_back_with_lossless_sts_frames(store: st.Store) -> None:
+    ep = record(store, steps=4, settings={"force_matching": {"axes": ["normal"]}})
+    assert ep.status == "complete" and ep.step_count == 4 and ep.outcome == "success"
+    assert ep.settings == {"force_matching": {"axes": ["normal"]}}
+    assert ep.start_joints == JOINTS and ep.start_tool_pose == POSE
+
+    steps = st.get_steps(store, episode_id=ep.id, images=True)
+    assert [s.index for s in steps] == [0, 1, 2, 3]
+    assert steps[2].wrench == [0.0, pytest.approx(0.2), 1.0, 0.0]
+    assert steps[0].sts_mode == "visual" and steps[1].sts_mode == "tactile"
+    assert steps[1].contact and steps[1].ground_truth == {"contact": True, "door_angle": 0.01}
+    np.testing.assert_array_equal(steps[3].images["sts"], sts_image(3))  # PNG: exact
+    wrist = steps[3].images["wrist"].astype(int)  # JPEG: close
+    assert wrist.shape == (120, 212, 3) and np.abs(wrist - wrist_image(3)).mean() < 4
+
+    without = st.get_steps(store, episode_id=ep.id)
+    assert without[0].images == {} and without[0].measured_pose == POSE
+
+    frame = st.get_frame(store, episode_id=ep.id, index=1, camera="sts")
+    assert frame.media_type == "image/png" and frame.data.startswith(b"\x89PNG")
+    assert st.get_frame(store, episode_id=ep.id, index=1, camera="wrist").media_type == "image/jpeg"
+
+
+def test_steps_of_a_committed_episode_are_refused(store: st.Store) -> None:
+    ep = record(store, steps=2)
+    with pytest.raises(st.EpisodeClosed, match="episode 1 is complete"):
+        st.append_step(
+            store, episode_id=ep.id, t=1.0, measured_pose=POSE, desired_pose=POSE, sts_mode="visual"
+        )
+    with pytest.raises(st.EpisodeClosed):
+        st.finish_episode(store, episode_id=ep.id, outcome="failure")
+    with pytest.raises(st.EpisodeClosed):
+        st.abort_episode(store, episode_id=ep.id, reason="too late")
+    # Even raw SQL cannot rewrite history: triggers guard the file itself.
+    with pytest.raises(Exception, match="never change"):
+        store.db.execute("UPDATE steps SET t = 9 WHERE episode_id = ?", (ep.id,))
+    with pytest.raises(Exception, match="never changes"):
+        store.db.execute("UPDATE episodes SET task = 'x' WHERE id = ?", (ep.id,))
+    assert st.get_episode(store, episode_id=ep.id).step_count == 2
+
+
+def test_abort_keeps_the_episode_for_review(store: st.Store) -> None:
+    ep = st.begin_episode(store, kind="rollout", task="GlassKnobClose")
+    st.append_step(
+        store, episode_id=ep.id, t=0, measured_pose=POSE, desired_pose=POSE, sts_mode="visual"
+    )
+    aborted = st.abort_episode(store, episode_id=ep.id, reason="reflex: force limit")
+    assert aborted.status == "aborted" and aborted.abort_reason == "reflex: force limit"
+    assert aborted.step_count == 1 and aborted.ended_at is not None
+
+
+def test_replay_needs_its_raw_parent(store: st.Store) -> None:
+    raw = record(store, steps=1, images=False)
+    replay = record(store, steps=1, kind="replay", images=False, parent_id=raw.id)
+    assert replay.parent_id == raw.id
+    with pytest.raises(st.InvalidValue, match="parent_id: a replay needs parent_id"):
+        st.begin_episode(store, kind="replay", task="FlatHandleOpen")
+    with pytest.raises(st.InvalidValue, match="parent must be a raw demo"):
+        st.begin_episode(store, kind="replay", task="FlatHandleOpen", parent_id=replay.id)
+    with pytest.raises(st.NotFound, match="episode 42 not found"):
+        st.begin_episode(store, kind="replay", task="FlatHandleOpen", parent_id=42)
+    with pytest.raises(st.NotFound, match="calibration 7 not found"):
+        st.begin_episode(store, kind="raw", task="FlatHandleOpen", calibration_id=7)
