@@ -1,0 +1,14 @@
+"""STS processing: tactile frames -> markers -> tracked displacements -> unscaled wrench F~.
+
+One pipeline for the simulated sensor and real STS recordings (DESIGN.md section 5):
+
+- :mod:`backend.sts.config`: :class:`StsConfig`, per-sensor settings (JSON round-trip), presets;
+- :mod:`backend.sts.markers`: frame checks, homography warp, dot detection;
+- :mod:`backend.sts.depth`: medial-axis (Voronoi) marker spacing and per-marker depth;
+- :mod:`backend.sts.tracker`: reference, dead-band, tracking, outlier rejection, low-pass;
+- :mod:`backend.sts.wrench`: F~ = (Fx, Fy, Fz, tau_z) and the contact flag;
+- :mod:`backend.sts.processor`: :class:`StsProcessor`, the per-frame entry point;
+- :mod:`backend.sts.analyze`: ``sts-studio sts analyze``; :mod:`backend.sts.bench`: timing.
+
+This package file imports nothing heavy so the command table stays fast to load.
+"""

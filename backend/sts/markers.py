@@ -1,0 +1,143 @@
+"""Frame checks, perspective rectification and dot (marker) detection.
+
+Coordinates are pixels of the rectified image: x to the right (column), y down
+(row), origin at the centre of the top-left pixel.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from backend.sts.config import StsConfig
+from backend.sts.errors import FrameFormatError
+
+
+class MarkerDetector:
+    """Finds the bright dots of a tactile frame (DESIGN.md section 5, step 1).
+
+    Steps: size check (or explicit resize), homography warp, adaptive Gaussian
+    threshold of the green channel (a pixel is a dot pixel when it is brighter
+    than its Gaussian-weighted local mean by more than ``threshold_c``),
+    morphological opening, connected components kept inside the area window,
+    green-weighted centroids, and markers within ``border_px`` of the edge
+    dropped (the LED ring and warp edges live there).
+    """
+
+    def __init__(self, config: StsConfig):
+        self.config = config
+        w, h = config.size
+        self._homography = (
+            None if config.homography is None else np.asarray(config.homography, dtype=np.float64)
+        )
+        k = config.opening_px
+        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+        ys, xs = np.mgrid[0:h, 0:w]
+        self._xs = xs.ravel().astype(np.float64)
+        self._ys = ys.ravel().astype(np.float64)
+
+    def prepare(self, image: np.ndarray) -> np.ndarray:
+        """Check, optionally resize, and rectify a frame.
+
+        image: (H, W, 3) or (H, W, 4) uint8 (RGB/BGR(A)). Returns the rectified
+        (image_height, image_width, 3) uint8 frame. Raises FrameFormatError for
+        another size (unless ``config.resize``), dtype or channel count.
+        """
+        cfg = self.config
+        if not isinstance(image, np.ndarray):
+            raise FrameFormatError(f"a frame must be a numpy array, got {type(image).__name__}")
+        if image.ndim != 3 or image.shape[2] not in (3, 4):
+            raise FrameFormatError(
+                f"a frame must be (H, W, 3) RGB/BGR uint8, got shape {image.shape}"
+            )
+        if image.dtype != np.uint8:
+            raise FrameFormatError(f"a frame must be uint8 (0-255), got dtype {image.dtype}")
+        if image.shape[2] == 4:
+            image = image[:, :, :3]
+        h, w = image.shape[:2]
+        if (w, h) != cfg.size:
+            if not cfg.resize:
+                raise FrameFormatError(
+                    f"frame is {w}x{h} (width x height) but sensor config {cfg.name!r} expects "
+                    f"{cfg.image_width}x{cfg.image_height}; use a config of image_width={w}, "
+                    f"image_height={h} for this sensor, or set resize=True to resize explicitly"
+                )
+            image = cv2.resize(image, cfg.size, interpolation=cv2.INTER_AREA)
+        if self._homography is not None:
+            image = cv2.warpPerspective(
+                image, self._homography, cfg.size, flags=cv2.INTER_LINEAR,
+                borderMode=cv2.BORDER_REPLICATE,
+            )  # fmt: skip
+        return image
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        """(K, 2) float64 marker centroids (x, y) in rectified px of a raw frame."""
+        return self.detect_rectified(self.prepare(image))
+
+    def detect_rectified(self, rectified: np.ndarray) -> np.ndarray:
+        """(K, 2) float64 marker centroids of an already prepared frame."""
+        cfg = self.config
+        green = np.ascontiguousarray(rectified[:, :, 1])
+        mask = cv2.adaptiveThreshold(
+            green, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY,
+            cfg.threshold_block, -cfg.threshold_c,
+        )  # fmt: skip
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n <= 1:
+            return np.zeros((0, 2))
+        area = stats[:, cv2.CC_STAT_AREA]
+        keep = (area >= cfg.min_area_px) & (area <= cfg.max_area_px)
+        keep[0] = False  # background
+        if not keep.any():
+            return np.zeros((0, 2))
+        lab = labels.ravel()
+        weight = green.ravel().astype(np.float64) * keep[lab]
+        total = np.bincount(lab, weights=weight, minlength=n)
+        cx = np.bincount(lab, weights=weight * self._xs, minlength=n)
+        cy = np.bincount(lab, weights=weight * self._ys, minlength=n)
+        idx = np.flatnonzero(keep & (total > 0))
+        pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
+        b = cfg.border_px
+        inside = (
+            (pts[:, 0] >= b)
+            & (pts[:, 0] <= cfg.image_width - 1 - b)
+            & (pts[:, 1] >= b)
+            & (pts[:, 1] <= cfg.image_height - 1 - b)
+        )
+        return pts[inside]
+
+
+def dot_contrast(rectified: np.ndarray, markers: np.ndarray, block: int) -> float:
+    """Median green-level contrast of the dots at ``markers`` against their surroundings.
+
+    Contrast is the green value at each marker minus the Gaussian local mean of
+    the same window the threshold uses. LED-lit tactile dots stand out by tens
+    of levels; the faint dots of a visual (LEDs off) frame by a few.
+    """
+    if len(markers) == 0:
+        return 0.0
+    green = rectified[:, :, 1].astype(np.float32)
+    sigma = 0.3 * ((block - 1) * 0.5 - 1) + 0.8  # OpenCV's sigma for a Gaussian window
+    local = cv2.GaussianBlur(green, (block, block), sigma)
+    ij = np.rint(markers).astype(np.intp)
+    ys = np.clip(ij[:, 1], 0, green.shape[0] - 1)
+    xs = np.clip(ij[:, 0], 0, green.shape[1] - 1)
+    return float(np.median(green[ys, xs] - local[ys, xs]))
+
+
+def grid_regularity(markers: np.ndarray) -> float:
+    """Fraction of markers whose nearest-neighbour distance is within 25 % of the median.
+
+    A lit dot grid scores near 1; blobs found in a visual (LEDs off) frame score low.
+    """
+    if len(markers) < 3:
+        return 0.0
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(markers).query(markers, k=2)
+    nn = dist[:, 1]
+    med = float(np.median(nn))
+    if med <= 0:
+        return 0.0
+    return float(np.mean(np.abs(nn - med) <= 0.25 * med))

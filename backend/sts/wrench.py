@@ -1,0 +1,91 @@
+"""The unscaled wrench F~ and the contact flag (DESIGN.md section 5, steps 8-9).
+
+Sign conventions (rectified image frame: x to the right, y down):
+
+- ``Fx``, ``Fy``: mean marker displacement in px along image +x / +y;
+- ``Fz``: mean per-marker depth (dimensionless, ``1 - d0 / d``); positive when
+  the membrane is pressed in (toward the camera);
+- ``tau_z``: mean tangential displacement in px about the contact centre,
+  ``(r_x d_y - r_y d_x) / |r|`` with ``r`` from the centre to the marker's
+  reference position and ``d`` its displacement. Positive for rotation from
+  +x toward +y: clockwise as the image is displayed (y down), i.e. positive
+  about the +z axis of the right-handed image frame (x right, y down, z into
+  the image, away from the camera). Note that ``Fz`` is positive for pressing
+  toward the camera, along -z of that frame: each sign is stated per axis.
+
+The simulated sensor (sim/sts) maps tool-frame axes onto these image axes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Marker positions closer than this to the contact centre (px) add no torque.
+MIN_LEVER_PX = 1.0
+
+
+def contact_centre(
+    reference: np.ndarray, displacement: np.ndarray, depth: np.ndarray
+) -> np.ndarray:
+    """(2,) px contact centre: depth-weighted mean of reference positions.
+
+    Falls back to the displacement-magnitude-weighted mean when no marker has
+    depth (pure shear or twist), and to the marker centroid when nothing moved.
+    """
+    w = np.clip(depth, 0.0, None)
+    total = float(w.sum())
+    if total <= 1e-9:
+        w = np.linalg.norm(displacement, axis=1)
+        total = float(w.sum())
+    if total <= 1e-9:
+        return reference.mean(axis=0) if len(reference) else np.zeros(2)
+    return (w[:, None] * reference).sum(axis=0) / total
+
+
+def compute_wrench(
+    reference: np.ndarray, displacement: np.ndarray, depth: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """F~ = (Fx px, Fy px, Fz dimensionless, tau_z px) and the (2,) px contact centre.
+
+    reference, displacement: (M, 2) px; depth: (M,) dimensionless.
+    """
+    if len(reference) == 0:
+        return np.zeros(4), np.zeros(2)
+    fx, fy = displacement.mean(axis=0)
+    fz = float(depth.mean())
+    centre = contact_centre(reference, displacement, depth)
+    r = reference - centre
+    lever = np.sqrt(np.einsum("ij,ij->i", r, r))
+    cross = r[:, 0] * displacement[:, 1] - r[:, 1] * displacement[:, 0]
+    tang = np.zeros(len(r))
+    far = lever >= MIN_LEVER_PX
+    tang[far] = cross[far] / lever[far]
+    return np.array([fx, fy, fz, tang.mean()]), centre
+
+
+class ContactFlag:
+    """Hysteresis on the mean marker displacement magnitude (px).
+
+    On after ``frames`` consecutive frames above ``on_px``; off after
+    ``frames`` consecutive frames below ``off_px``.
+    """
+
+    def __init__(self, on_px: float, off_px: float, frames: int):
+        self.on_px = on_px
+        self.off_px = off_px
+        self.frames = frames
+        self.reset()
+
+    def reset(self) -> None:
+        self.active = False
+        self._run = 0
+
+    def update(self, mean_displacement_px: float) -> bool:
+        if self.active:
+            self._run = self._run + 1 if mean_displacement_px < self.off_px else 0
+        else:
+            self._run = self._run + 1 if mean_displacement_px > self.on_px else 0
+        if self._run >= self.frames:
+            self.active = not self.active
+            self._run = 0
+        return self.active
