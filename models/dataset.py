@@ -9,7 +9,7 @@ memory as uint8 tensors, so a batch is an index gather and the loader never star
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +73,7 @@ def _usable(ep: EpisodeRecord, image_keys: list[str]) -> str | None:
 
 
 def build_dataset(
-    episodes: Sequence[EpisodeRecord],
+    episodes: Iterable[EpisodeRecord],
     observations: Sequence[str],
     image_size: tuple[int, int] = (212, 120),
     max_episodes: int | None = None,
@@ -82,39 +82,35 @@ def build_dataset(
 ) -> SampleDataset:
     """Cache the samples of the first ``max_episodes`` usable episodes (all if None).
 
+    episodes: any iterable (a generator reading one episode at a time keeps memory low).
     image_size: (width, height) the encoders see. has_mode: predict the mode (7 outputs);
-    None decides from the data (True when the mode labels are not all the same).
+    None decides from the data: True when the sensor modes (or, where those are unknown,
+    the mode labels) are not all the same.
     Raises DatasetError when no episode is usable, saying why each was skipped.
     """
     observations = validate_keys(observations)
     image_keys = [k for k in observations if k in IMAGE_KEYS]
     width, height = image_size
-    chosen: list[EpisodeRecord] = []
+    episode_ids: list = []
     skipped: list[str] = []
+    images: dict[str, list[np.ndarray]] = {k: [] for k in image_keys}
+    rel, prev, targets, labels, sensor, episode_of = [], [], [], [], [], []
     for ep in episodes:
-        if max_episodes is not None and len(chosen) >= max_episodes:
+        if max_episodes is not None and len(episode_ids) >= max_episodes:
             break
         why = _usable(ep, image_keys)
-        if why is None:
-            chosen.append(ep)
-        else:
+        if why is not None:
             skipped.append(f"{ep.episode_id}: {why}")
             log.warning("%s: skipping episode %s (%s)", name, ep.episode_id, why)
-    if not chosen:
-        detail = "; ".join(skipped[:5]) if skipped else "it holds no episodes"
-        raise DatasetError(
-            f"{name} has no usable episodes for observations {list(observations)} ({detail})"
-        )
-
-    images: dict[str, list[np.ndarray]] = {k: [] for k in image_keys}
-    rel, prev, targets, labels, episode_of = [], [], [], [], []
-    for e, ep in enumerate(chosen):
+            continue
+        e = len(episode_ids)
+        episode_ids.append(ep.episode_id)
         origin = ep.origin()
         series = np.stack([relative_pose(origin, np.asarray(s.pose)) for s in ep.steps])
         for t, step in enumerate(ep.steps):
             if step.action is None:
                 continue
-            action = np.asarray(step.action, dtype=np.float32).reshape(-1)
+            action = np.asarray(step.action, dtype=np.float32).reshape(-1)[:6]
             if action.shape != (6,) or not np.all(np.isfinite(action)):
                 raise DatasetError(
                     f"{name}: episode {ep.episode_id} step {t} action must be 6 finite values, "
@@ -127,9 +123,17 @@ def build_dataset(
             prev.append(previous_poses(series, t))
             targets.append(action)
             labels.append(1.0 if step.mode_label > 0 else -1.0)
+            sensor.append(step.sensor_mode)
             episode_of.append(e)
+    if not episode_ids:
+        detail = "; ".join(skipped[:5]) if skipped else "it holds no episodes"
+        raise DatasetError(
+            f"{name} has no usable episodes for observations {list(observations)} ({detail})"
+        )
     label_arr = np.asarray(labels, dtype=np.float32)
-    switching = bool(len(np.unique(label_arr)) > 1) if has_mode is None else has_mode
+    known = all(m is not None for m in sensor)
+    modes = np.asarray(sensor, dtype=np.float32) if known else label_arr
+    switching = bool(len(np.unique(modes)) > 1) if has_mode is None else has_mode
     target_arr = np.stack(targets)
     if switching:
         target_arr = np.concatenate([target_arr, label_arr[:, None]], axis=1)
@@ -143,15 +147,15 @@ def build_dataset(
         prev_rel_poses=torch.from_numpy(np.stack(prev)),
         targets=torch.from_numpy(target_arr.astype(np.float32)),
         episode_of=torch.tensor(episode_of, dtype=torch.int64),
-        episode_ids=[ep.episode_id for ep in chosen],
+        episode_ids=episode_ids,
         has_mode=switching,
-        fixed_mode=None if switching else float(label_arr[0]),
+        fixed_mode=None if switching else (1.0 if modes[0] > 0 else -1.0),
     )
     log.info(
         "%s: %d samples from %d episodes (%d skipped), images %.1f MB, mode output %s",
         name,
         len(ds),
-        len(chosen),
+        len(episode_ids),
         len(skipped),
         ds.nbytes() / 1e6,
         switching,

@@ -26,6 +26,8 @@ class StepRecord:
     action: (6,) commanded tool-frame delta (translation m, rotation vector rad), or None
         when the step has no command (e.g. the last step); such steps are not samples.
     mode_label: +1 tactile, -1 visual (the operator's label on replays, else the STS mode).
+    sensor_mode: +1 / -1, the mode the STS was actually in, or None if unknown. A dataset
+        whose sensor modes never change has no mode switching (tactile- or visual-only).
     wrist_rgb, sts_rgb: (H, W, 3) uint8 RGB, encoded PNG/JPEG bytes, or None if absent.
     """
 
@@ -34,6 +36,7 @@ class StepRecord:
     mode_label: float
     wrist_rgb: Image = None
     sts_rgb: Image = None
+    sensor_mode: float | None = None
 
 
 @dataclass

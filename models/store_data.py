@@ -1,0 +1,119 @@
+"""Datasets from the episode store (backend.store) as training samples.
+
+A store dataset is a named selection of episode ids. Its usable episodes (status
+``complete``; aborted and deleted ones are skipped, as the store keeps them for review only)
+are read one at a time, their frames decoded and resized into the in-memory cache of
+:func:`models.dataset.build_dataset`. Cameras map to observation keys: ``wrist`` ->
+``wrist_rgb``, ``sts`` -> ``sts_rgb``. Mode labels come from the step's ``mode_label`` (the
+operator's label on replays), else its ``sts_mode``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from backend import store as st
+from models.dataset import SampleDataset, build_dataset
+from models.episodes import EpisodeRecord, StepRecord
+from models.errors import DatasetError
+from models.observations import IMAGE_KEYS, STS_RGB, WRIST_RGB, validate_keys
+
+log = logging.getLogger(__name__)
+
+CAMERA_OF = {WRIST_RGB: "wrist", STS_RGB: "sts"}
+MODE_VALUE = {"tactile": 1.0, "visual": -1.0}
+
+
+@dataclass(frozen=True)
+class StoreDatasetInfo:
+    """What a store dataset is: its name, episode ids and the calibration its replays used."""
+
+    name: str
+    episode_ids: list[int]
+    calibration_id: int | None
+
+
+def dataset_info(store: st.Store, name: str) -> StoreDatasetInfo:
+    """Look a dataset up by name; DatasetError naming the known datasets if it is missing."""
+    getter = getattr(st, "get_dataset", None)
+    if getter is not None:
+        try:
+            ds = getter(store, name=name)
+            return StoreDatasetInfo(ds.name, list(ds.episode_ids), ds.calibration_id)
+        except st.NotFound:
+            pass
+    else:  # the store's dataset functions had not landed yet: read the table (schema v1)
+        row = store.db.execute(
+            "SELECT name, episode_ids, calibration_id FROM datasets WHERE name = ?", (name,)
+        ).fetchone()
+        if row is not None:
+            import json
+
+            return StoreDatasetInfo(row[0], list(json.loads(row[1])), row[2])
+    names = [r[0] for r in store.db.execute("SELECT name FROM datasets ORDER BY name")]
+    raise DatasetError(
+        f"no dataset named {name!r} in {store.path}; known datasets: "
+        f"{', '.join(names) if names else '(none yet)'}"
+    )
+
+
+def _step_record(step: Any) -> StepRecord:
+    label = step.mode_label or step.sts_mode
+    return StepRecord(
+        pose=np.asarray(step.measured_pose, dtype=np.float64),
+        action=None if step.action is None else np.asarray(step.action[:6], dtype=np.float32),
+        mode_label=MODE_VALUE[label],
+        sensor_mode=MODE_VALUE[step.sts_mode],
+        wrist_rgb=step.images.get("wrist"),
+        sts_rgb=step.images.get("sts"),
+    )
+
+
+def iter_episodes(
+    store: st.Store, episode_ids: list[int], observations: tuple[str, ...]
+) -> Iterator[EpisodeRecord]:
+    """Yield complete episodes one at a time with the frames ``observations`` need."""
+    cameras = tuple(CAMERA_OF[k] for k in observations if k in IMAGE_KEYS)
+    for episode_id in episode_ids:
+        try:
+            ep = st.get_episode(store, episode_id=episode_id)
+        except st.NotFound:
+            log.warning("dataset episode %s no longer exists; skipped", episode_id)
+            continue
+        if ep.status != "complete":
+            log.info("episode %d is %s; not used for training", episode_id, ep.status)
+            continue
+        steps = st.get_steps(store, episode_id=episode_id, images=bool(cameras), cameras=cameras)
+        yield EpisodeRecord(
+            episode_id=episode_id,
+            steps=[_step_record(s) for s in steps],
+            start_pose=None if ep.start_tool_pose is None else np.asarray(ep.start_tool_pose),
+            info={"kind": ep.kind, "task": ep.task, "calibration_id": ep.calibration_id},
+        )
+
+
+def load_store_dataset(
+    store: st.Store,
+    name: str,
+    observations: tuple[str, ...],
+    image_size: tuple[int, int],
+    max_episodes: int | None = None,
+) -> tuple[SampleDataset, StoreDatasetInfo]:
+    """Cache the samples of store dataset ``name``; DatasetError if none are usable."""
+    observations = validate_keys(observations)
+    info = dataset_info(store, name)
+    if not info.episode_ids:
+        raise DatasetError(f"dataset {name!r} holds no episodes; add episodes to it first")
+    data = build_dataset(
+        iter_episodes(store, info.episode_ids, observations),
+        observations,
+        image_size=image_size,
+        max_episodes=max_episodes,
+        name=f"dataset {name!r}",
+    )
+    return data, info

@@ -1,0 +1,50 @@
+"""Datasets read from a real store file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from models_store_helpers import make_dataset, record_episodes
+
+from backend import store as st
+from models.dataset import build_dataset
+from models.errors import DatasetError
+from models.observations import ALL_KEYS
+from models.store_data import load_store_dataset
+from models.synthetic import make_episodes
+
+
+@pytest.fixture
+def store(tmp_path):
+    s = st.Store.open(tmp_path / "data" / st.DEFAULT_FILE_NAME, wrist_format="png")
+    yield s
+    s.close()
+
+
+def test_store_dataset_gives_the_same_samples_as_the_episodes(store):
+    eps = make_episodes(n_episodes=3, steps=5, width=32, height=24)
+    ids = record_episodes(store, eps)
+    st.abort_episode(store, episode_id=st.begin_episode(store, kind="raw", task="x").id, reason="r")
+    make_dataset(store, "demos", [*ids, ids[-1] + 1])  # the aborted one is skipped
+    ds, info = load_store_dataset(store, "demos", ALL_KEYS, image_size=(32, 24))
+    assert info.episode_ids[:3] == ids and ds.episode_ids == ids
+    ref = build_dataset(eps, ALL_KEYS, image_size=(32, 24))
+    assert ds.has_mode and ds.targets.shape == ref.targets.shape == (12, 7)
+    np.testing.assert_allclose(ds.targets.numpy(), ref.targets.numpy(), atol=1e-6)
+    np.testing.assert_allclose(ds.rel_pose.numpy(), ref.rel_pose.numpy(), atol=1e-6)
+    assert np.array_equal(ds.images["sts_rgb"].numpy(), ref.images["sts_rgb"].numpy())
+    ds2, _ = load_store_dataset(store, "demos", ("rel_pose",), (32, 24), max_episodes=1)
+    assert ds2.episode_ids == ids[:1]
+
+
+def test_missing_or_empty_store_dataset_is_refused(store):
+    make_dataset(store, "empty", [])
+    with pytest.raises(DatasetError, match="known datasets: empty"):
+        load_store_dataset(store, "nope", ("rel_pose",), (32, 24))
+    with pytest.raises(DatasetError, match="holds no episodes"):
+        load_store_dataset(store, "empty", ("rel_pose",), (32, 24))
+    ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    st.finish_episode(store, episode_id=ep.id)
+    make_dataset(store, "stepless", [ep.id])
+    with pytest.raises(DatasetError, match="no usable episodes"):
+        load_store_dataset(store, "stepless", ("rel_pose",), (32, 24))
