@@ -1,7 +1,7 @@
 <!--
   A wall cabinet with two doors on spring hinges, facing the robot (-x).
-  Left door (+y): flat metal handle. Right door (-y): spherical glass knob.
-  Each door's hinge is on its outer edge; doors open toward the robot, angle >= 0.
+  Bottom door: flat metal handle. Top door: spherical glass knob. Both are hinged
+  on their right edge (seen from the robot) and open toward the robot, angle >= 0.
   Hinge damping and dry friction are set here; the self-closing spring, which acts
   only in a region near closed (like a cabinet's self-closing hinge cam), is applied
   by sim/cabinet.py because MuJoCo's joint springs act everywhere.
@@ -24,33 +24,35 @@
   </asset>
 
   <worldbody>
-    <!-- carcass: front plane x = 0.70, doors span z 0.25..0.65, y -0.37..0.37 -->
-    <body name="cabinet" pos="0.70 0 0.45" childclass="cabinet">
-      <geom name="cabinet_back" type="box" size="0.01 0.39 0.22" pos="0.30 0 0" material="carcass"/>
-      <geom name="cabinet_top" type="box" size="0.16 0.39 0.01" pos="0.15 0 0.21" material="carcass"/>
-      <geom name="cabinet_bottom" type="box" size="0.16 0.39 0.01" pos="0.15 0 -0.21" material="carcass"/>
-      <geom name="cabinet_left" type="box" size="0.16 0.01 0.22" pos="0.15 0.38 0" material="carcass"/>
-      <geom name="cabinet_right" type="box" size="0.16 0.01 0.22" pos="0.15 -0.38 0" material="carcass"/>
-      <geom name="cabinet_divider" type="box" size="0.15 0.004 0.20" pos="0.16 0 0" material="carcass"/>
+    <!-- carcass: front plane x = 0.78, centred at y = -0.35; two doors stacked, both hinged on the right
+         (y = -0.55) and opening toward the robot; bottom door z 0.25..0.45 with the
+         flat handle, top door z 0.47..0.67 with the glass knob -->
+    <body name="cabinet" pos="0.78 -0.30 0.46" childclass="cabinet">
+      <geom name="cabinet_back" type="box" size="0.01 0.27 0.23" pos="0.30 -0.05 0" material="carcass"/>
+      <geom name="cabinet_top" type="box" size="0.16 0.27 0.01" pos="0.15 -0.05 0.22" material="carcass"/>
+      <geom name="cabinet_bottom" type="box" size="0.16 0.27 0.01" pos="0.15 -0.05 -0.22" material="carcass"/>
+      <geom name="cabinet_shelf" type="box" size="0.15 0.26 0.006" pos="0.16 -0.05 0" material="carcass"/>
+      <geom name="cabinet_left" type="box" size="0.16 0.01 0.23" pos="0.15 0.21 0" material="carcass"/>
+      <geom name="cabinet_right" type="box" size="0.16 0.01 0.23" pos="0.15 -0.31 0" material="carcass"/>
 
-      <!-- left door: hinge at y = +0.37; opening turns the free edge toward -x -->
-      <body name="door_flat" pos="-0.009 0.37 0">
-        <inertial mass="1.2" pos="0 -0.18 0" diaginertia="0.016 0.016 0.013"/>
-        <joint name="hinge_flat" axis="0 0 -1"/>
-        <geom name="door_flat_panel" type="box" size="0.009 0.178 0.198" pos="0 -0.18 0"/>
-        <!-- flat bar handle: a metal plate standing 45 mm off the door, faces along y -->
-        <geom name="flat_handle_post_top" type="box" size="0.02 0.003 0.006" pos="-0.029 -0.31 0.05" material="metal"/>
-        <geom name="flat_handle_post_bottom" type="box" size="0.02 0.003 0.006" pos="-0.029 -0.31 -0.05" material="metal"/>
-        <geom name="flat_handle" type="box" size="0.0225 0.003 0.065" pos="-0.0315 -0.31 0" material="metal" friction="0.8 0.004 0.0001"/>
+      <!-- bottom door: hinge at y = -0.25, free edge at y = +0.15 -->
+      <body name="door_flat" pos="-0.009 -0.25 -0.11">
+        <inertial mass="0.9" pos="0 0.2 0" diaginertia="0.004 0.012 0.012"/>
+        <joint name="hinge_flat"/>
+        <geom name="door_flat_panel" type="box" size="0.009 0.198 0.098" pos="0 0.2 0"/>
+        <!-- flat bar handle: a metal plate standing 45 mm off the door; its faces look along y -->
+        <geom name="flat_handle_post_top" type="box" size="0.02 0.003 0.006" pos="-0.029 0.35 0.05" material="metal"/>
+        <geom name="flat_handle_post_bottom" type="box" size="0.02 0.003 0.006" pos="-0.029 0.35 -0.05" material="metal"/>
+        <geom name="flat_handle" type="box" size="0.0225 0.003 0.062" pos="-0.0315 0.35 0" material="metal" friction="0.8 0.004 0.0001"/>
       </body>
 
-      <!-- right door: hinge at y = -0.37; opening turns the free edge toward -x -->
-      <body name="door_knob" pos="-0.009 -0.37 0">
-        <inertial mass="1.2" pos="0 0.18 0" diaginertia="0.016 0.016 0.013"/>
-        <joint name="hinge_knob" axis="0 0 1"/>
-        <geom name="door_knob_panel" type="box" size="0.009 0.178 0.198" pos="0 0.18 0"/>
-        <geom name="glass_knob_stem" type="cylinder" size="0.007 0.015" pos="-0.024 0.31 0" euler="0 1.5708 0" material="glass"/>
-        <geom name="glass_knob" type="sphere" size="0.018" pos="-0.057 0.31 0" material="glass" friction="1.0 0.004 0.0001"/>
+      <!-- top door: hinge at y = -0.25, free edge at y = +0.15 -->
+      <body name="door_knob" pos="-0.009 -0.25 0.11">
+        <inertial mass="0.9" pos="0 0.2 0" diaginertia="0.004 0.012 0.012"/>
+        <joint name="hinge_knob"/>
+        <geom name="door_knob_panel" type="box" size="0.009 0.198 0.098" pos="0 0.2 0"/>
+        <geom name="glass_knob_stem" type="cylinder" size="0.007 0.015" pos="-0.024 0.35 0" euler="0 1.5708 0" material="glass"/>
+        <geom name="glass_knob" type="sphere" size="0.018" pos="-0.057 0.35 0" material="glass" friction="1.0 0.004 0.0001"/>
       </body>
     </body>
   </worldbody>

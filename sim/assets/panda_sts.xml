@@ -96,7 +96,7 @@
                       <camera name="wrist_camera" pos="0.075 0 0.035" xyaxes="0 1 0 0.89 0 0.45" fovy="62"/>
                       <geom class="visual" type="box" size="0.012 0.02 0.015" pos="0.065 0 0.03" material="panda_black"/>
                       <!-- STS finger: housing 36 x 26 mm, membrane 0.1215 m from the flange -->
-                      <body name="sts_finger" pos="0 0 0.06">
+                      <body name="sts_finger" pos="0 0 0.06" quat="0.7071068 0 0 0.7071068">
                         <inertial mass="0.12" pos="0 0 0.03" diaginertia="4e-5 4e-5 2e-5"/>
                         <!-- housing as a back plate and four walls, open at the membrane, so the
                              inner camera sees out through the gel and not the inside of a box -->

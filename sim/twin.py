@@ -1,0 +1,394 @@
+"""The MuJoCo twin of the rig: Panda + STS finger + cabinet under impedance control.
+
+One :class:`Twin` owns one MjModel/MjData and one renderer. It is not thread-safe:
+only the thread that created it may call it (the backend's rig thread).
+
+Time: the physics step is the model's timestep (2 ms); the controller runs every
+physics step (500 Hz); the policy interface runs at 10 Hz (:meth:`step_control`
+advances 0.1 s). Frames and units are in the module docstrings of ``sim``: world z
+up, the tool frame is the STS membrane (site ``tool``, +z out of the membrane),
+quaternions wxyz.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from sim import scene
+from sim.cabinet import DOORS, DoorModel, HingeSpring
+from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
+from sim.errors import ActionError, IKError
+from sim.ik import solve_ik
+from sim.tasks import TaskSpec, get_task, nominal_start, randomise_start
+from sim.transforms import compose_tool_delta, mat_to_quat, quat_error_local, quat_normalize
+
+log = logging.getLogger(__name__)
+
+StsMode = Literal["visual", "tactile"]
+#: Joint configuration the IK starts from (elbow up, wrist turned so the finger
+#: points sideways at the doors).
+Q_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+
+
+@dataclass(frozen=True)
+class TwinConfig:
+    """Settings of the twin. Caps are per 10 Hz step (the released system's values)."""
+
+    control_hz: float = 10.0
+    max_step_trans: float = 0.05  # m, cap on the norm of an action's translation
+    max_step_rot: float = 0.08  # rad, cap on the norm of an action's rotation
+    hand_stiffness: float = 300.0  # N/m, the "hand" spring pulling the wrist in teach
+    hand_damping: float = 25.0  # N s/m
+    hand_rot_stiffness: float = 3.0  # Nm/rad
+    hand_rot_damping: float = 0.3  # Nm s/rad
+    spring: HingeSpring = HingeSpring()
+    render: bool = True
+    sts_latency_frames: int = 0  # 1 = the mode change shows one frame late
+
+
+class Twin:
+    """The simulated rig. See the module docstring for threading and units."""
+
+    def __init__(
+        self, config: TwinConfig = TwinConfig(), model: mujoco.MjModel | None = None
+    ) -> None:
+        self.config = config
+        self.model = model if model is not None else scene.load_model()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.dt = float(m.opt.timestep)
+        self.substeps = max(1, round(1.0 / (config.control_hz * self.dt)))
+        self.controller = ImpedanceController(m, self.data, STIFF)
+        self.doors = DoorModel(m, self.data, config.spring)
+        self.tool_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, scene.TOOL_SITE)
+        self.hand_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, scene.HAND_BODY)
+        self.membrane = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, scene.MEMBRANE_GEOM)
+        self.handle_geoms = {
+            key: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, d.handle_geom)
+            for key, d in DOORS.items()
+        }
+        self._robot_geoms = scene.robot_geom_ids(m)
+        self.freedrive = False
+        self.sts_mode: StsMode = "tactile"
+        self.task: TaskSpec | None = None
+        self.seed: int | None = None
+        self.step_count = 0
+        self._hand_wrench = np.zeros(6)
+        self._hand_target: tuple[np.ndarray, np.ndarray] | None = None
+        self._max_closing = {k: 0.0 for k in DOORS}
+        self._renderer: mujoco.Renderer | None = None
+        self._sts = None
+        self._nominal_cache: dict[str, np.ndarray] = {}
+        self.reset_to_joints(Q_SEED)
+
+    # ----------------------------------------------------------------- reset
+    def reset(self, task: str, seed: int) -> None:
+        """Put the doors in the task's start state and the tool at the seeded start pose."""
+        spec = get_task(task)
+        mujoco.mj_resetData(self.model, self.data)
+        for key in DOORS:
+            self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
+        self.data.qpos[:7] = Q_SEED
+        mujoco.mj_forward(self.model, self.data)
+        pos, quat = self.nominal_start_pose(spec)
+        q_nominal = self._nominal_joints(spec, pos, quat)
+        pos, quat = randomise_start(pos, quat, spec, seed)
+        q = solve_ik(self.model, pos, quat, q_nominal)
+        self.task, self.seed = spec, int(seed)
+        self._reset_state(q)
+
+    def _nominal_joints(self, spec: TaskSpec, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """IK of the task's nominal start pose: the solution with the widest margin to the
+        joint limits over a few deterministic restarts, cached per task."""
+        if spec.name not in self._nominal_cache:
+            lo, hi = self.model.jnt_range[:7, 0], self.model.jnt_range[:7, 1]
+            rng = np.random.default_rng(0)
+            best, best_margin = None, -np.inf
+            for k in range(6):
+                seed_q = Q_SEED if k == 0 else Q_SEED + rng.uniform(-0.8, 0.8, 7)
+                try:
+                    q = solve_ik(self.model, pos, quat, seed_q)
+                except IKError:
+                    continue
+                margin = float(np.min(np.minimum(q - lo, hi - q)))
+                if margin > best_margin:
+                    best, best_margin = q, margin
+            if best is None:
+                raise IKError(f"nominal start pose of {spec.name} is not reachable")
+            self._nominal_cache[spec.name] = best
+        return self._nominal_cache[spec.name]
+
+    def nominal_start_pose(self, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
+        contact, press = self.doors.contact_point(spec.door)
+        _, rot = self.doors.hinge_frame(spec.door)
+        door_normal = -rot[:, 0]  # door bodies' -x faces the robot
+        return nominal_start(contact, press, door_normal, spec)
+
+    def reset_to_joints(self, q: np.ndarray, task: str | None = None) -> None:
+        """Start from joint angles ``q`` (7,) rad, e.g. a raw demo's stored start joints;
+        with ``task`` the doors are put in that task's start state."""
+        q = np.asarray(q, float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise ActionError(f"start joints must be 7 finite angles in rad, got {q!r}")
+        mujoco.mj_resetData(self.model, self.data)
+        if task is not None:
+            spec = get_task(task)
+            for key in DOORS:
+                self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
+            self.task = spec
+        self._reset_state(q)
+
+    def _reset_state(self, q: np.ndarray) -> None:
+        self.data.qpos[:7] = q
+        self.data.qvel[:] = 0.0
+        self.data.xfrc_applied[:] = 0.0
+        self.data.qfrc_applied[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        pos, quat = self.tool_pose()
+        self.controller.desired_pos[:] = pos
+        self.controller.desired_quat[:] = quat
+        self.controller.null_target[:] = q
+        self.set_freedrive(False)
+        self._hand_wrench[:] = 0.0
+        self._hand_target = None
+        self.step_count = 0
+        self.sts_mode = "tactile"
+        if self._sts is not None:
+            self._sts.reset()
+
+    # ----------------------------------------------------------------- commands
+    def set_freedrive(self, on: bool) -> None:
+        """Freedrive: gravity-compensated and limp (a hand or the demonstrator moves it).
+        Leaving freedrive holds the arm where it is."""
+        self.freedrive = bool(on)
+        self.controller.set_gains(FREEDRIVE if on else STIFF)
+        if not on:
+            pos, quat = self.tool_pose()
+            self.controller.desired_pos[:] = pos
+            self.controller.desired_quat[:] = quat
+            self.controller.null_target[:] = self.data.qpos[:7]
+
+    def set_gains(self, gains: ImpedanceGains) -> None:
+        self.controller.set_gains(gains)
+
+    def set_hand_force(self, force: np.ndarray, torque: np.ndarray | None = None) -> None:
+        """A constant push on the wrist (hand body): force (3,) N and torque (3,) Nm, world."""
+        w = np.concatenate(
+            [np.asarray(force, float), np.zeros(3) if torque is None else np.asarray(torque, float)]
+        )
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ActionError("hand force must be 3 finite values in N (and torque 3 in Nm)")
+        self._hand_wrench[:] = w
+
+    def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
+        """A hand holding the wrist and pulling the tool toward ``pos`` (m, world) and
+        ``quat`` through a spring-damper (TwinConfig.hand_*); None lets go."""
+        if pos is None:
+            self._hand_target = None
+            return
+        p = np.asarray(pos, float)
+        q = self.tool_pose()[1] if quat is None else quat_normalize(np.asarray(quat, float))
+        if p.shape != (3,) or not np.all(np.isfinite(p)) or not np.all(np.isfinite(q)):
+            raise ActionError("hand target must be a finite position (3,) in m and quaternion (4,)")
+        self._hand_target = (p, q)
+
+    def set_desired_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Set the carrot (tool frame pose, world). Refuses non-finite input; the arm holds."""
+        p = np.asarray(pos, float)
+        q = np.asarray(quat, float)
+        if (
+            p.shape != (3,)
+            or q.shape != (4,)
+            or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)))
+        ):
+            raise ActionError(
+                f"desired pose needs a finite position (3,) in m and quaternion (4,) wxyz, got {p!r}, {q!r}"
+            )
+        if abs(np.linalg.norm(q) - 1.0) > 1e-3:
+            raise ActionError(
+                f"desired quaternion must have unit norm, got norm {np.linalg.norm(q):.4f}"
+            )
+        self.controller.desired_pos[:] = p
+        self.controller.desired_quat[:] = q / np.linalg.norm(q)
+
+    def clip_action(self, delta: np.ndarray) -> np.ndarray:
+        """Validate and cap a tool-frame delta (6,): translation (m), rotation vector (rad)."""
+        a = np.asarray(delta, float)
+        if a.shape != (6,):
+            raise ActionError(
+                f"action must have 6 values (dx, dy, dz in m; rx, ry, rz in rad), got shape {a.shape}"
+            )
+        if not np.all(np.isfinite(a)):
+            raise ActionError(f"action has non-finite values {a.tolist()}; the arm holds its pose")
+        out = a.copy()
+        for sl, cap in (
+            (slice(0, 3), self.config.max_step_trans),
+            (slice(3, 6), self.config.max_step_rot),
+        ):
+            n = float(np.linalg.norm(out[sl]))
+            if n > cap:
+                out[sl] *= cap / n
+        return out
+
+    def apply_action(self, delta: np.ndarray) -> np.ndarray:
+        """Compose a capped tool-frame delta onto the carrot; returns the delta applied."""
+        applied = self.clip_action(delta)
+        pos, quat = compose_tool_delta(
+            self.controller.desired_pos, self.controller.desired_quat, applied
+        )
+        self.controller.desired_pos[:] = pos
+        self.controller.desired_quat[:] = quat
+        return applied
+
+    def set_sts_mode(self, mode: StsMode) -> None:
+        if mode not in ("visual", "tactile"):
+            raise ActionError(f"STS mode must be 'visual' or 'tactile', got {mode!r}")
+        self.sts_mode = mode
+
+    # ----------------------------------------------------------------- stepping
+    def step_control(self) -> None:
+        """Advance one policy period (1 / control_hz s) of physics under the controller."""
+        m, d = self.model, self.data
+        for k in self._max_closing:
+            self._max_closing[k] = 0.0
+        dof = self.doors.dof_adr
+        for _ in range(self.substeps):
+            mujoco.mj_step1(m, d)
+            self.doors.apply_springs()
+            self._apply_hand()
+            d.ctrl[:7] = self.controller.compute()
+            mujoco.mj_step2(m, d)
+            for k, adr in dof.items():
+                closing = -d.qvel[adr]
+                if closing > self._max_closing[k]:
+                    self._max_closing[k] = closing
+        self.step_count += 1
+
+    def physics_step(self) -> None:
+        """One controlled physics step (for benchmarks and fine-grained tests)."""
+        m, d = self.model, self.data
+        mujoco.mj_step1(m, d)
+        self.doors.apply_springs()
+        self._apply_hand()
+        d.ctrl[:7] = self.controller.compute()
+        mujoco.mj_step2(m, d)
+
+    def _apply_hand(self) -> None:
+        xfrc = self.data.xfrc_applied[self.hand_body]
+        xfrc[:] = self._hand_wrench
+        if self._hand_target is None:
+            return
+        c = self.config
+        pos, quat = self.tool_pose()
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.tool_site, vel, 0
+        )
+        target_pos, target_quat = self._hand_target
+        rot = self.data.site_xmat[self.tool_site].reshape(3, 3)
+        err_rot = rot @ quat_error_local(target_quat, quat)
+        xfrc[:3] += c.hand_stiffness * (target_pos - pos) - c.hand_damping * vel[3:]
+        xfrc[3:] += c.hand_rot_stiffness * err_rot - c.hand_rot_damping * vel[:3]
+
+    # ----------------------------------------------------------------- state
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured tool pose: position (3,) m and quaternion (4,) wxyz, world frame."""
+        return self.data.site_xpos[self.tool_site].copy(), mat_to_quat(
+            self.data.site_xmat[self.tool_site]
+        )
+
+    def desired_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.controller.desired_pos.copy(), self.controller.desired_quat.copy()
+
+    def q(self) -> np.ndarray:
+        """Arm joint angles (7,) rad."""
+        return self.data.qpos[:7].copy()
+
+    def joint_torques(self) -> np.ndarray:
+        """Applied arm joint torques (7,) Nm after clipping to the limits."""
+        return self.data.actuator_force[:7].copy()
+
+    def contact_wrench(self, geoms: set[int] | None = None) -> tuple[bool, np.ndarray]:
+        """(in contact, (6,) wrench) exerted on the STS membrane by the environment
+        (or by ``geoms`` only), in the tool frame: force N, torque Nm about the tool origin."""
+        m, d = self.model, self.data
+        rot = d.site_xmat[self.tool_site].reshape(3, 3)
+        origin = d.site_xpos[self.tool_site]
+        force = np.zeros(3)
+        torque = np.zeros(3)
+        touching = False
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self.membrane not in (g1, g2):
+                continue
+            other = g2 if g1 == self.membrane else g1
+            if other in self._robot_geoms or (geoms is not None and other not in geoms):
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            frame = con.frame.reshape(3, 3)
+            # force on geom2 is +frame^T f; the membrane gets its own sign
+            sign = 1.0 if g2 == self.membrane else -1.0
+            fw = sign * (frame.T @ f6[:3])
+            tw = sign * (frame.T @ f6[3:])
+            force += fw
+            torque += np.cross(con.pos - origin, fw) + tw
+            touching = touching or f6[0] > 1e-6
+        return touching, np.concatenate([rot.T @ force, rot.T @ torque])
+
+    def ground_truth(self) -> dict:
+        """Per-step truth for analysis (never a policy input): finger-handle contact, the
+        true contact wrench (tool frame), the task door's angle (rad) and speed (rad/s),
+        and the largest closing speed within the last step."""
+        door = self.task.door if self.task is not None else "knob"
+        contact, wrench = self.contact_wrench()
+        handle_contact, _ = self.contact_wrench({self.handle_geoms[door]})
+        return {
+            "contact": bool(contact),
+            "handle_contact": bool(handle_contact),
+            "wrench": wrench,
+            "door_angle": self.doors.angle(door),
+            "door_speed": self.doors.speed(door),
+            "max_closing_speed": float(self._max_closing[door]),
+        }
+
+    # ----------------------------------------------------------------- images
+    @property
+    def renderer(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, scene.IMAGE_HEIGHT, scene.IMAGE_WIDTH)
+            flags = self._renderer.scene.flags
+            flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        return self._renderer
+
+    def render_wrist(self) -> np.ndarray:
+        """Wrist camera image (120, 212, 3) uint8 RGB."""
+        r = self.renderer
+        r.update_scene(self.data, scene.WRIST_CAMERA)
+        return r.render().copy()
+
+    @property
+    def sts(self):
+        """The STS simulator (sim.sts), created on first use."""
+        if self._sts is None:
+            from sim.sts import StsSimulator
+
+            self._sts = StsSimulator(self.model, self.renderer)
+        return self._sts
+
+    def render_sts(self) -> np.ndarray:
+        """STS camera image (120, 212, 3) uint8 RGB in the current mode."""
+        return self.sts.render(self.data, self.sts_mode)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
