@@ -91,11 +91,14 @@ class MarkerDetector:
         keep[0] = False  # background
         if not keep.any():
             return np.zeros((0, 2))
-        lab = labels.ravel()
-        weight = green.ravel().astype(np.float64) * keep[lab]
+        # Green-weighted centroids over the kept components' pixels only.
+        flat = labels.ravel()
+        pix = np.flatnonzero(keep[flat])
+        lab = flat[pix]
+        weight = green.ravel()[pix].astype(np.float64)
         total = np.bincount(lab, weights=weight, minlength=n)
-        cx = np.bincount(lab, weights=weight * self._xs, minlength=n)
-        cy = np.bincount(lab, weights=weight * self._ys, minlength=n)
+        cx = np.bincount(lab, weights=weight * self._xs[pix], minlength=n)
+        cy = np.bincount(lab, weights=weight * self._ys[pix], minlength=n)
         idx = np.flatnonzero(keep & (total > 0))
         pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
         b = cfg.border_px

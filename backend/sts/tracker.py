@@ -58,7 +58,8 @@ class MarkerTracker:
     under ``deadband_px`` and at least half the reference is matched; otherwise
     each tracked marker takes the nearest detection within ``track_radius_px``
     (unmatched markers hold), cumulative displacements are formed, a marker
-    deviating from its ``neighbours`` nearest reference neighbours' mean by more
+    deviating from its ``neighbours`` nearest reference neighbours' mean (over
+    the neighbours matched this frame) by more
     than ``mean + outlier_std * std`` of all deviations (and by at least
     ``outlier_min_px``) is replaced by that mean, and the result is low-passed
     with weight ``lowpass_new`` on the new value.
@@ -73,6 +74,18 @@ class MarkerTracker:
         self.neighbours = np.asarray(idx, dtype=np.intp).reshape(m, k + 1)[:, 1:]
         self.tracked = self.reference.copy()
         self.filtered = np.zeros_like(self.reference)
+
+    def _neighbour_mean(self, disp: np.ndarray, matched: np.ndarray) -> np.ndarray:
+        """(M, 2) mean displacement of each marker's neighbours, over those seen this frame.
+
+        Held (unmatched) neighbours are left out so a dot that vanished does not
+        drag its neighbours back; where no neighbour was seen, all are used.
+        """
+        w = matched[self.neighbours].astype(np.float64)
+        seen = w.sum(axis=1)
+        w[seen == 0] = 1.0
+        w /= w.sum(axis=1, keepdims=True)
+        return np.einsum("mk,mkd->md", w, disp[self.neighbours])
 
     def step(self, detections: np.ndarray) -> TrackStep:
         """Advance by one frame of (K, 2) px detections."""
@@ -96,7 +109,7 @@ class MarkerTracker:
         self.tracked[matched] = detections[to_det[matched]]
         disp = self.tracked - ref
 
-        nb_mean = disp[self.neighbours].mean(axis=1)
+        nb_mean = self._neighbour_mean(disp, matched)
         dev = np.linalg.norm(disp - nb_mean, axis=1)
         limit = max(float(dev.mean() + cfg.outlier_std * dev.std()), cfg.outlier_min_px)
         outlier = dev > limit

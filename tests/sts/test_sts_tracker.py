@@ -1,0 +1,49 @@
+"""MarkerTracker and SpacingDepth on exact marker positions (no image in between)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backend.sts.config import StsConfig
+from backend.sts.depth import SpacingDepth
+from backend.sts.tracker import MarkerTracker
+
+
+def grid(cols=20, rows=10, pitch=10.0):
+    gx, gy = np.meshgrid(15 + pitch * np.arange(cols), 15 + pitch * np.arange(rows))
+    return np.column_stack((gx.ravel(), gy.ravel()))
+
+
+def test_a_glitching_marker_is_replaced_by_its_neighbours_mean():
+    ref = grid()
+    tracker = MarkerTracker(ref, StsConfig(lowpass_new=1.0))
+    moved = ref + np.array([3.0, 0.0])
+    moved[57] += np.array([0.0, 4.0])  # a detection glitch on one dot
+    step = tracker.step(moved)
+    assert not step.deadband_reset and step.outliers >= 1
+    assert np.allclose(step.displacement[57], [3.0, 0.0], atol=1e-9)
+    assert np.allclose(np.delete(step.displacement, 57, axis=0), [3.0, 0.0])
+
+
+def test_unseen_markers_follow_their_neighbours_and_low_pass_blends_new_and_old():
+    ref = grid()
+    tracker = MarkerTracker(ref, StsConfig())
+    shift = np.array([2.0, 1.0])
+    moved = ref + shift
+    first = tracker.step(moved[10:])  # ten dots of the top row not seen this frame
+    assert not first.matched[:10].any() and first.matched[10:].all()
+    assert np.allclose(first.displacement[10:], 0.7 * shift)  # seen dots are not dragged back
+    assert np.allclose(first.displacement[:10], 0.7 * shift)  # unseen ones take the neighbours'
+    second = tracker.step(moved)
+    assert np.allclose(second.displacement, (0.7 + 0.3 * 0.7) * shift)
+
+
+def test_spacing_depth_of_a_uniform_magnification_is_one_minus_the_inverse():
+    ref = grid()
+    depth = SpacingDepth(ref)
+    centre = ref.mean(axis=0)
+    for scale in (1.02, 1.1, 1.25):
+        got = depth.depth(centre + (ref - centre) * scale)
+        assert np.allclose(got, 1.0 - 1.0 / scale)
+    assert np.allclose(depth.depth(centre + (ref - centre) * 0.9), 0.0)  # pulled away: clipped
+    assert np.allclose(depth.depth(ref + np.array([4.0, -2.0])), 0.0)  # a shift is no depth
