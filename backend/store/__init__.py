@@ -15,7 +15,16 @@ Every data function is keyword-only and takes the store first. Errors:
 :mod:`backend.store.errors` (NotFound, InvalidValue, Conflict, SchemaTooNew).
 """
 
+from backend.store.calibrations import (
+    activate_calibration,
+    active_calibration,
+    create_calibration,
+    get_calibration,
+    get_calibration_plot,
+    list_calibrations,
+)
 from backend.store.database import DEFAULT_FILE_NAME, Store
+from backend.store.datasets import create_dataset, get_dataset, list_datasets, resolve_dataset
 from backend.store.episodes import (
     EpisodeFilter,
     annotate_episode,
@@ -34,6 +43,9 @@ from backend.store.errors import (
     StoreClosed,
     StoreError,
 )
+from backend.store.export import export_episode
+from backend.store.jobs import create_job, get_job, list_jobs, request_cancel, update_job
+from backend.store.models import get_model, list_models, register_model
 from backend.store.recording import (
     INTERRUPTED,
     abort_episode,
@@ -69,16 +81,35 @@ __all__ = [
     "StoreClosed",
     "StoreError",
     "abort_episode",
+    "activate_calibration",
+    "active_calibration",
     "annotate_episode",
     "append_step",
     "begin_episode",
+    "create_calibration",
+    "create_dataset",
+    "create_job",
     "delete_episode",
+    "export_episode",
     "finish_episode",
     "frame_index",
+    "get_calibration",
+    "get_calibration_plot",
+    "get_dataset",
     "get_episode",
     "get_frame",
+    "get_job",
+    "get_model",
     "get_steps",
+    "list_calibrations",
+    "list_datasets",
     "list_episodes",
+    "list_jobs",
+    "list_models",
     "recover_interrupted",
+    "register_model",
+    "request_cancel",
+    "resolve_dataset",
     "restore_episode",
+    "update_job",
 ]

@@ -18,6 +18,7 @@ from backend.store.errors import InvalidValue
 ImageFormat = Literal["png", "jpeg"]
 MEDIA_TYPES: dict[str, str] = {"png": "image/png", "jpeg": "image/jpeg"}
 EXTENSIONS: dict[str, str] = {"png": ".png", "jpeg": ".jpg"}
+_IMREAD_RGB: int | None = getattr(cv2, "IMREAD_COLOR_RGB", None)
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,12 @@ def encode(
     """Encode a checked uint8 image (see :func:`check_image`)."""
     pixels = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else image
     if fmt == "png":
-        ok, buf = cv2.imencode(".png", pixels, [cv2.IMWRITE_PNG_COMPRESSION, png_compression])
+        # No PNG row filters: on rig frames they shrink files by only 2-12 % but
+        # cost ~20 % of the decode time, and reads of whole episodes are the
+        # slow path (see ``sts-studio bench store``).
+        params = [cv2.IMWRITE_PNG_COMPRESSION, png_compression]
+        params += [cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE]
+        ok, buf = cv2.imencode(".png", pixels, params)
     elif fmt == "jpeg":
         ok, buf = cv2.imencode(".jpg", pixels, [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
     else:
@@ -66,6 +72,8 @@ def decode(data: bytes, channels: int = 3) -> np.ndarray:
     buf = np.frombuffer(data, dtype=np.uint8)
     if channels == 1:
         out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+    elif _IMREAD_RGB is not None:  # OpenCV >= 4.10 decodes straight to RGB
+        out = cv2.imdecode(buf, _IMREAD_RGB)
     else:
         out = cv2.imdecode(buf, cv2.IMREAD_COLOR)
         if out is not None:

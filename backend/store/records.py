@@ -68,7 +68,7 @@ class Step(Record):
     wrench: list[float] | None = None
     contact: bool = False
     ground_truth: dict[str, Any] | None = None
-    images: dict[str, np.ndarray] = field(default_factory=dict, metadata={"blob": True})
+    images: dict[str, np.ndarray | bytes] = field(default_factory=dict, metadata={"blob": True})
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from backend.store import values as v
 from backend.store.database import Store
 from backend.store.episodes import require_episode
@@ -27,14 +29,16 @@ def get_steps(
     *,
     episode_id: int,
     images: bool = False,
+    encoded: bool = False,
     cameras: tuple[str, ...] = v.CAMERAS,
     start: int = 0,
     stop: int | None = None,
 ) -> list[Step]:
     """Steps ``start <= index < stop`` of an episode, in order.
 
-    images: also decode each step's frames into ``Step.images`` (camera ->
-    (H, W, 3) uint8 RGB) for the given ``cameras``.
+    images: also load each step's frames into ``Step.images`` for the given
+    ``cameras``: decoded (camera -> (H, W, 3) uint8 RGB), or with ``encoded``
+    the stored PNG/JPEG bytes (for a consumer that decodes later, once).
     """
     for camera in cameras:
         v.choice("cameras", camera, v.CAMERAS)
@@ -60,7 +64,12 @@ def get_steps(
                 frames.setdefault(idx, {})[camera] = (channels, data)
     out = []
     for r in rows:
-        decoded = {cam: decode(data, ch) for cam, (ch, data) in frames.get(r[0], {}).items()}
+        step_frames = frames.get(r[0], {})
+        decoded: dict[str, np.ndarray | bytes]
+        if encoded:
+            decoded = {cam: bytes(data) for cam, (_ch, data) in step_frames.items()}
+        else:
+            decoded = {cam: decode(data, ch) for cam, (ch, data) in step_frames.items()}
         out.append(
             Step(
                 episode_id=episode_id,

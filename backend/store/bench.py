@@ -1,0 +1,163 @@
+"""``sts-studio bench store``: how long recording a step and reading an episode take.
+
+record_ms_per_step: one 10 Hz step (signals, a 212 x 120 wrist frame as
+JPEG and a 212 x 120 STS frame as PNG): encode + insert + commit, mean over
+an episode. read_episode_ms: read every step of an episode with all frames
+decoded (median of repeats). Targets (2-core machine): record <= 5 ms,
+read <= 100 ms. The database is a scratch file under the data folder,
+removed afterwards unless --keep.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from studio.configs import ConfigError
+
+log = logging.getLogger(__name__)
+
+TARGETS = {"record_ms_per_step": 5.0, "read_episode_ms": 100.0}
+
+
+@dataclass
+class BenchStoreConfig:
+    steps: int = field(default=120, metadata={"help": "steps per episode (120 = 12 s at 10 Hz)"})
+    repeats: int = field(default=5, metadata={"help": "timed reads of the episode"})
+    wrist_format: Literal["jpeg", "png"] = field(
+        default="jpeg", metadata={"help": "wrist frame encoding"}
+    )
+    jpeg_quality: int = field(default=90, metadata={"help": "wrist JPEG quality 1..100"})
+    png_compression: int = field(default=1, metadata={"help": "PNG compression level 0..9"})
+    sts_noise: float = field(
+        default=0.0, metadata={"help": "sensor noise std added to STS frames (grey levels)"}
+    )
+    data: Path | None = field(
+        default=None, metadata={"help": "data folder (default: $STS_STUDIO_DATA)"}
+    )
+    keep: bool = field(default=False, metadata={"help": "keep the scratch database"})
+    json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.steps <= 10_000:
+            raise ConfigError(f"--steps {self.steps}: must be in 1..10000")
+        if not 1 <= self.repeats <= 100:
+            raise ConfigError(f"--repeats {self.repeats}: must be in 1..100")
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ConfigError(f"--jpeg-quality {self.jpeg_quality}: must be in 1..100")
+        if not 0 <= self.png_compression <= 9:
+            raise ConfigError(f"--png-compression {self.png_compression}: must be in 0..9")
+        if not 0 <= self.sts_noise <= 50:
+            raise ConfigError(f"--sts-noise {self.sts_noise}: must be in 0..50")
+
+
+def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
+    """Record one episode and read it back in a fresh store in ``folder``; return the figures."""
+    from backend import store as st
+    from backend.store.benchframes import sts_frame, wrist_frame
+
+    wrist = [wrist_frame(i) for i in range(config.steps)]
+    sts = [sts_frame(i, noise=config.sts_noise) for i in range(config.steps)]
+    pose = [0.45, 0.02, 0.31, 0.0, 1.0, 0.0, 0.0]
+    joints = [0.0, -0.4, 0.0, -2.1, 0.0, 1.9, 0.8]
+    with st.Store.open(
+        folder / st.DEFAULT_FILE_NAME,
+        wrist_format=config.wrist_format,
+        wrist_jpeg_quality=config.jpeg_quality,
+        png_compression=config.png_compression,
+    ) as store:
+
+        def episode(n: int) -> tuple[int, list[float]]:
+            ep = st.begin_episode(
+                store, kind="raw", task="FlatHandleOpen", start_joints=joints, start_tool_pose=pose
+            )
+            times = []
+            for i in range(n):
+                t0 = time.perf_counter()
+                st.append_step(
+                    store,
+                    episode_id=ep.id,
+                    t=0.1 * i,
+                    measured_pose=pose,
+                    desired_pose=pose,
+                    action=[0.001 * i, 0.0, -0.002, 0.0, 0.0, 0.01, 1.0],
+                    joints=joints,
+                    sts_mode="tactile",
+                    mode_label="tactile",
+                    wrench=[0.1 * i, -0.05, 2.0 + 0.01 * i, 0.003],
+                    contact=i > 10,
+                    ground_truth={"contact": i > 10, "door_angle": 0.01 * i, "door_speed": 0.1},
+                    images={"wrist": wrist[i], "sts": sts[i]},
+                )
+                times.append((time.perf_counter() - t0) * 1000)
+            st.finish_episode(store, episode_id=ep.id, outcome="success")
+            return ep.id, times
+
+        episode(min(5, config.steps))  # warm-up: caches, first-use costs
+        episode_id, record_ms = episode(config.steps)
+        reads, signal_reads, frame_reads = [], [], []
+        for _ in range(config.repeats):
+            t0 = time.perf_counter()
+            steps = st.get_steps(store, episode_id=episode_id, images=True)
+            reads.append((time.perf_counter() - t0) * 1000)
+            assert len(steps) == config.steps and len(steps[-1].images) == 2
+            t0 = time.perf_counter()
+            st.get_steps(store, episode_id=episode_id)
+            signal_reads.append((time.perf_counter() - t0) * 1000)
+            t0 = time.perf_counter()
+            st.get_frame(store, episode_id=episode_id, index=config.steps // 2, camera="sts")
+            frame_reads.append((time.perf_counter() - t0) * 1000)
+        sizes = store.db.execute(
+            "SELECT camera, avg(length(data)) FROM frames WHERE episode_id = ? GROUP BY camera",
+            (episode_id,),
+        ).fetchall()
+    record_sorted = sorted(record_ms)
+    return {
+        "record_ms_per_step": round(statistics.fmean(record_ms), 3),
+        "record_ms_p95": round(record_sorted[int(0.95 * (len(record_sorted) - 1))], 3),
+        "record_ms_max": round(record_sorted[-1], 3),
+        "read_episode_ms": round(statistics.median(reads), 3),
+        "read_signals_ms": round(statistics.median(signal_reads), 3),
+        "get_frame_ms": round(statistics.median(frame_reads), 3),
+        **{f"{cam}_frame_bytes": int(size) for cam, size in sizes},
+        "steps": config.steps,
+        "db_bytes": sum(p.stat().st_size for p in folder.iterdir() if p.is_file()),
+    }
+
+
+def run(config: BenchStoreConfig) -> int:
+    from backend.datadir import default_data_dir
+
+    data = config.data if config.data is not None else default_data_dir()
+    folder = data / "bench" / f"store-{os.getpid()}"
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+    try:
+        figures = measure(config, folder)
+    finally:
+        if not config.keep:
+            shutil.rmtree(folder, ignore_errors=True)
+    figures["config"] = {
+        k: (str(val) if isinstance(val, Path) else val) for k, val in asdict(config).items()
+    }
+    figures["targets"] = TARGETS
+    figures["meets_targets"] = all(figures[k] <= limit for k, limit in TARGETS.items())
+    rows = [
+        (k, figures[k], TARGETS.get(k))
+        for k in figures
+        if k not in ("config", "targets", "meets_targets")
+    ]
+    print(f"{'figure':<22}{'value':>12}  target")
+    for k, val, target in rows:
+        print(f"{k:<22}{val:>12}  {'<= ' + str(target) if target is not None else ''}")
+    print(f"meets targets: {'yes' if figures['meets_targets'] else 'NO'}")
+    if config.json:
+        print(json.dumps(figures))
+    return 0

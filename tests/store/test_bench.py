@@ -1,0 +1,32 @@
+"""``sts-studio bench store`` runs end to end (figures only; speed targets are not tested)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from studio.cli import main
+
+
+def test_bench_store_prints_a_table_and_one_json_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(
+        ["bench", "store", "--steps", "3", "--repeats", "1", "--json", "--data", str(tmp_path)]
+    )
+    out = capsys.readouterr().out.strip().splitlines()
+    assert code == 0
+    assert any(line.startswith("record_ms_per_step") for line in out)
+    figures = json.loads(out[-1])
+    assert figures["steps"] == 3 and figures["record_ms_per_step"] > 0
+    assert figures["read_episode_ms"] > 0 and "meets_targets" in figures
+    assert list((tmp_path / "bench").iterdir()) == []  # scratch database removed
+
+
+def test_bench_store_rejects_bad_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "store", "--steps", "0"])
+    assert exc.value.code == 2
+    assert "--steps 0: must be in 1..10000" in capsys.readouterr().err
