@@ -3,12 +3,19 @@
 The same :class:`StsProcessor` serves the twin's simulated sensor and real STS
 recordings; only the :class:`~backend.sts.config.StsConfig` differs. Frames
 are ``(image_height, image_width, 3)`` uint8; positions are rectified-image
-px, x to the right, y down. Wrench signs are stated in :mod:`backend.sts.wrench`.
+px, x to the right, y down. Signs of F~ = (Fx, Fy, Fz, tau_z) (details in
+:mod:`backend.sts.wrench`): Fx, Fy > 0 for dots moving along image +x / +y (px);
+Fz > 0 for the membrane pressed in toward the camera (dimensionless depth);
+tau_z > 0 for dots turning from +x toward +y, clockwise on screen (px). The
+simulated sensor (sim/sts) maps tool-frame axes onto these image axes.
+
+Only tactile (LEDs on) frames belong here; visual frames are not processed.
 
 Mode switches: when the STS returns from visual to tactile mode the rig calls
 :meth:`StsProcessor.reset`. Without a stored reference the next frame that
-looks like an untouched tactile frame (enough markers on a regular grid)
-becomes the new reference; frames before it (e.g. one still visual because the
+looks like an untouched tactile frame (enough markers, at least
+``rereference_fraction`` of the previous reference's, on a regular grid, with
+LED-lit contrast) becomes the new reference; frames before it (e.g. one still visual because the
 LED link is a frame late) give a zero reading with ``has_reference=False``.
 """
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from backend.sts.bench import time_processing
+from backend.sts.config import PRESETS
 from backend.sts.processor import StsProcessor
 from studio.cli import main
 from tests.fakes.sts_images import indent
@@ -156,3 +157,18 @@ def test_time_processing_reports_a_median_in_ms(sensor):
     frames = press_sequence(sensor, n=4)
     ms = time_processing(frames)
     assert np.isfinite(ms) and ms > 0
+
+
+def test_a_stored_config_file_drives_the_analysis(real_sensor, tmp_path, capsys):
+    s = real_sensor
+    folder = write_folder([s.tactile()] * 2, tmp_path / "rec")
+    cfg = PRESETS["real"].replace(homography=s.rectified_from_raw)
+    stored = tmp_path / "sensor.json"
+    stored.write_text(cfg.to_json())
+    code, out = run_cli(capsys, str(folder), "--config", str(stored), "--json")
+    assert code == 0
+    assert json.loads(out.out.strip().splitlines()[-1])["summary"]["config"] == cfg.to_dict()
+    stored.write_text('{"image_width": 160, "pitch": 9}')
+    with pytest.raises(SystemExit) as info:
+        run_cli(capsys, str(folder), "--config", str(stored))
+    assert info.value.code == 2 and "valid keys" in capsys.readouterr().err
