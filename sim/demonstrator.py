@@ -25,7 +25,6 @@ from sim.tasks import (
     MAX_STEPS,
     OPEN_ANGLE,
     Outcome,
-    TaskSpec,
     get_task,
     judge,
     tool_quat_for_press,
@@ -100,11 +99,11 @@ class ScriptedDemonstrator:
         twist = s * rng.uniform(-0.05, 0.05)  # rad about the tool z
         twin.set_freedrive(True)
         result = DemoResult(task, seed, twin.q())
-        start_pos, start_quat = twin.tool_pose()
-        target_pos = start_pos.copy()
+        target_pos = twin.tool_pose()[0]
         phase = "reach"
         schedule = twin.doors.angle(spec.door)
         pressed_steps = 0
+        release_from = target_pos.copy()
         history: list[dict] = []
         outcome = Outcome(False, False, "")
         for i in range(MAX_STEPS):
@@ -167,14 +166,7 @@ class ScriptedDemonstrator:
             outcome = judge(spec, history, final=i == MAX_STEPS - 1)
             if outcome.done and (phase == "release" or not outcome.success):
                 break
-            if outcome.done and spec.goal == "open":
-                # keep teaching until the human lets go, but the verdict is in
-                pass
         twin.set_hand_target(None)
         twin.set_freedrive(False)
         result.outcome = outcome
         return result
-
-
-def spec_for(task: str) -> TaskSpec:
-    return get_task(task)

@@ -13,7 +13,7 @@ quaternions wxyz.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import mujoco
@@ -46,7 +46,7 @@ class TwinConfig:
     hand_damping: float = 25.0  # N s/m
     hand_rot_stiffness: float = 3.0  # Nm/rad
     hand_rot_damping: float = 0.3  # Nm s/rad
-    spring: HingeSpring = HingeSpring()
+    spring: HingeSpring = field(default_factory=HingeSpring)
     render: bool = True
     sts_latency_frames: int = 0  # 1 = the mode change shows one frame late
 
@@ -216,8 +216,11 @@ class Twin:
         self.controller.desired_pos[:] = p
         self.controller.desired_quat[:] = q / np.linalg.norm(q)
 
-    def clip_action(self, delta: np.ndarray) -> np.ndarray:
-        """Validate and cap a tool-frame delta (6,): translation (m), rotation vector (rad)."""
+    def clip_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:
+        """Validate and cap a tool-frame delta (6,): translation (m), rotation vector (rad).
+
+        Over-cap deltas are scaled down to the caps (what a policy's output gets), or
+        refused with ActionError when ``strict`` (what an operator's command gets)."""
         a = np.asarray(delta, float)
         if a.shape != (6,):
             raise ActionError(
@@ -232,12 +235,19 @@ class Twin:
         ):
             n = float(np.linalg.norm(out[sl]))
             if n > cap:
+                if strict:
+                    unit = "m" if sl.start == 0 else "rad"
+                    raise ActionError(
+                        f"action {'translation' if unit == 'm' else 'rotation'} of {n:.4f} {unit} exceeds "
+                        f"the per-step cap of {cap} {unit}; the arm holds its pose"
+                    )
                 out[sl] *= cap / n
         return out
 
-    def apply_action(self, delta: np.ndarray) -> np.ndarray:
-        """Compose a capped tool-frame delta onto the carrot; returns the delta applied."""
-        applied = self.clip_action(delta)
+    def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:
+        """Compose a capped tool-frame delta onto the carrot; returns the delta applied
+        (see :meth:`clip_action` for ``strict``)."""
+        applied = self.clip_action(delta, strict)
         pos, quat = compose_tool_delta(
             self.controller.desired_pos, self.controller.desired_quat, applied
         )

@@ -1,0 +1,110 @@
+"""``sts-studio bench sim``: how fast the twin runs and how well the scripted human teaches."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from studio.configs import ConfigError
+
+
+@dataclass
+class BenchSimConfig:
+    seeds: int = field(
+        default=20, metadata={"help": "scripted demos per task for scripted_demo_success"}
+    )
+    steps: int = field(default=20000, metadata={"help": "physics steps timed for the step rates"})
+    json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1 or self.steps < 100:
+            raise ConfigError("--seeds must be >= 1 and --steps >= 100")
+
+
+def _step_rates(steps: int) -> tuple[float, float]:
+    from sim.twin import Twin
+
+    twin = Twin()
+    twin.reset("GlassKnobOpen", 0)
+    m, d = twin.model, twin.data
+    snapshot = (d.qpos.copy(), d.qvel.copy())
+    # raw: the same scene and state, torques frozen at gravity compensation
+    mujoco.mj_forward(m, d)
+    d.ctrl[:7] = d.qfrc_bias[:7]
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    raw = steps / (time.perf_counter() - t0)
+    d.qpos[:], d.qvel[:] = snapshot
+    mujoco.mj_forward(m, d)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        twin.physics_step()
+    controlled = steps / (time.perf_counter() - t0)
+    return raw, controlled
+
+
+def _realtime_factor() -> float:
+    from sim.demonstrator import ScriptedDemonstrator
+    from sim.twin import Twin
+
+    twin = Twin()
+    demo = ScriptedDemonstrator(twin)
+    twin.render_wrist(), twin.render_sts()  # create the GL context outside the timing
+    images = []
+
+    def render(_step) -> None:
+        images.append((twin.render_wrist(), twin.render_sts()))
+
+    twin.reset("GlassKnobOpen", 1)
+    # a full 120-step episode: teach, then hold until the time limit
+    t0 = time.perf_counter()
+    result = demo.run("GlassKnobOpen", 1, on_step=render, reset=False)
+    for _ in range(120 - len(result.steps)):
+        twin.step_control()
+        render(None)
+    wall = time.perf_counter() - t0
+    return 120 * 0.1 / wall
+
+
+def _demo_success(seeds: int) -> dict[str, float]:
+    from sim.demonstrator import ScriptedDemonstrator
+    from sim.tasks import TASKS
+    from sim.twin import Twin
+
+    twin = Twin()
+    demo = ScriptedDemonstrator(twin)
+    return {
+        name: float(np.mean([demo.run(name, seed).outcome.success for seed in range(seeds)]))
+        for name in TASKS
+    }
+
+
+def run(config: BenchSimConfig) -> int:
+    raw, controlled = _step_rates(config.steps)
+    rtf = _realtime_factor()
+    success = _demo_success(config.seeds)
+    result = {
+        "mj_step_per_s": round(raw),
+        "controlled_step_per_s": round(controlled),
+        "controlled_over_raw": round(controlled / raw, 3),
+        "episode_realtime_factor": round(rtf, 2),
+        "scripted_demo_success": success,
+        "seeds": config.seeds,
+    }
+    print(f"{'mj_step_per_s':28s} {result['mj_step_per_s']:>10}")
+    print(
+        f"{'controlled_step_per_s':28s} {result['controlled_step_per_s']:>10}  ({result['controlled_over_raw']:.2f} of raw)"
+    )
+    print(
+        f"{'episode_realtime_factor':28s} {result['episode_realtime_factor']:>10}  (120 steps, wrist + STS images at 10 Hz)"
+    )
+    for name, rate in success.items():
+        print(f"scripted_demo_success {name:17s} {rate:>6.0%}  over {config.seeds} seeds")
+    if config.json:
+        print(json.dumps(result))
+    return 0

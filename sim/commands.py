@@ -1,0 +1,12 @@
+"""Command-line rows of the twin (see studio/cli.py)."""
+
+from studio.commandtable import Command
+
+COMMANDS = [
+    Command(
+        name="bench sim",
+        config="sim.bench:BenchSimConfig",
+        run="sim.bench:run",
+        help="step rates, episode real-time factor and scripted demo success of the twin",
+    ),
+]

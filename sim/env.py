@@ -1,0 +1,92 @@
+"""A Gymnasium-style environment over the twin, for scripts and policy evaluation.
+
+    env = StsEnv("GlassKnobOpen")
+    obs, info = env.reset(seed=3)
+    obs, reward, terminated, truncated, info = env.step(action)
+
+An action is (7,): a tool-frame delta (dx, dy, dz in m; rotation vector in rad),
+capped per step at 0.05 m and 0.08 rad, then the STS mode (> 0 tactile, <= 0
+visual). Observations are a dict: ``wrist_rgb`` and ``sts_rgb`` (120, 212, 3) uint8,
+``tool_pos`` (3,) m and ``tool_quat`` (4,) wxyz (world), ``rel_pose`` (7,) the tool
+pose relative to the episode's start (xyz in the start tool frame, quaternion), and
+``sts_mode``. Ground truth goes in ``info["truth"]``, never in the observation.
+Reward is 1 on the step the task succeeds, else 0.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sim.errors import ActionError
+from sim.tasks import MAX_STEPS, Outcome, get_task, judge
+from sim.transforms import quat_conj, quat_mul, quat_to_mat
+from sim.twin import Twin, TwinConfig
+
+
+def relative_pose(pos, quat, start_pos, start_quat) -> np.ndarray:
+    """(7,) pose relative to a start pose: position in the start tool frame, quaternion."""
+    rel_p = quat_to_mat(start_quat).T @ (np.asarray(pos) - np.asarray(start_pos))
+    rel_q = quat_mul(quat_conj(start_quat), quat)
+    if rel_q[0] < 0:
+        rel_q = -rel_q
+    return np.concatenate([rel_p, rel_q])
+
+
+class StsEnv:
+    """One task on one twin. ``render=False`` skips images (faster, for physics tests)."""
+
+    def __init__(self, task: str, twin: Twin | None = None, render: bool = True) -> None:
+        self.spec = get_task(task)
+        self.twin = twin if twin is not None else Twin(TwinConfig())
+        self.render = render
+        self._history: list[dict] = []
+        self._start: tuple[np.ndarray, np.ndarray] | None = None
+        self.outcome = Outcome(False, False, "")
+
+    def reset(self, *, seed: int, options: dict | None = None) -> tuple[dict, dict]:
+        self.twin.reset(self.spec.name, seed)
+        mode = (options or {}).get("sts_mode", "visual")
+        self.twin.set_sts_mode(mode)
+        self._start = self.twin.tool_pose()
+        self._history = []
+        self.outcome = Outcome(False, False, "")
+        return self._observe(), {"truth": self.twin.ground_truth(), "start_q": self.twin.q()}
+
+    def step(self, action) -> tuple[dict, float, bool, bool, dict]:
+        a = np.asarray(action, float)
+        if a.shape not in ((6,), (7,)):
+            raise ActionError(
+                f"action must have 6 or 7 values (6-DoF tool delta [+ mode]), got shape {a.shape}"
+            )
+        applied = self.twin.apply_action(a[:6])
+        if a.shape == (7,):
+            self.twin.set_sts_mode("tactile" if a[6] > 0 else "visual")
+        self.twin.step_control()
+        truth = self.twin.ground_truth()
+        self._history.append({**truth, "contact": truth["handle_contact"]})
+        n = len(self._history)
+        self.outcome = judge(self.spec, self._history, final=n >= MAX_STEPS)
+        terminated = self.outcome.done and n < MAX_STEPS
+        truncated = n >= MAX_STEPS
+        reward = 1.0 if (self.outcome.done and self.outcome.success) else 0.0
+        info: dict[str, Any] = {"truth": truth, "applied_action": applied, "outcome": self.outcome}
+        return self._observe(), reward, terminated, truncated, info
+
+    def _observe(self) -> dict:
+        pos, quat = self.twin.tool_pose()
+        assert self._start is not None
+        obs = {
+            "tool_pos": pos,
+            "tool_quat": quat,
+            "rel_pose": relative_pose(pos, quat, *self._start),
+            "sts_mode": self.twin.sts_mode,
+        }
+        if self.render:
+            obs["wrist_rgb"] = self.twin.render_wrist()
+            obs["sts_rgb"] = self.twin.render_sts()
+        return obs
+
+    def close(self) -> None:
+        self.twin.close()
