@@ -40,11 +40,19 @@ from backend.store.errors import (
     NotFound,
     SchemaError,
     SchemaTooNew,
+    StoreBusy,
     StoreClosed,
     StoreError,
 )
 from backend.store.export import export_episode
-from backend.store.jobs import create_job, get_job, list_jobs, request_cancel, update_job
+from backend.store.jobs import (
+    create_job,
+    fail_orphaned_jobs,
+    get_job,
+    list_jobs,
+    request_cancel,
+    update_job,
+)
 from backend.store.models import get_model, list_models, register_model
 from backend.store.recording import (
     INTERRUPTED,
@@ -78,6 +86,7 @@ __all__ = [
     "SchemaTooNew",
     "Step",
     "Store",
+    "StoreBusy",
     "StoreClosed",
     "StoreError",
     "abort_episode",
@@ -91,6 +100,7 @@ __all__ = [
     "create_job",
     "delete_episode",
     "export_episode",
+    "fail_orphaned_jobs",
     "finish_episode",
     "frame_index",
     "get_calibration",

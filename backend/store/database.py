@@ -22,7 +22,7 @@ from typing import Literal
 import sqlite_utils
 
 from backend.store import schema
-from backend.store.errors import InvalidValue, SchemaError, StoreClosed
+from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClosed
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +55,8 @@ class Store:
         self._lock = threading.Lock()
         self._connections: list[tuple[threading.Thread, sqlite_utils.Database]] = []
         self._closed = False
+        # Episodes this object began and has not ended; close() aborts them.
+        self.recording: set[int] = set()
 
     @classmethod
     def open(
@@ -157,7 +159,15 @@ class Store:
         become savepoints of this transaction.
         """
         db = self.db
-        db.execute("BEGIN IMMEDIATE")
+        try:
+            db.execute("BEGIN IMMEDIATE")
+        except sqlite3.OperationalError as exc:
+            if "locked" in str(exc) or "busy" in str(exc):
+                raise StoreBusy(
+                    f"store {self.path} stayed locked by another writer for over "
+                    f"{self.busy_timeout_s:g} s; try again"
+                ) from exc
+            raise
         try:
             yield db
         except BaseException:
@@ -175,7 +185,17 @@ class Store:
         return schema.user_version(self.db)
 
     def close(self) -> None:
-        """Close every thread's connection. Using the store afterwards raises StoreClosed."""
+        """Close every thread's connection. Using the store afterwards raises StoreClosed.
+
+        Episodes begun through this object and still recording are aborted
+        first (reason ``"store closed while recording"``).
+        """
+        if self._closed:
+            return
+        if self.recording:
+            from backend.store.recording import abort_unfinished
+
+            abort_unfinished(self)
         with self._lock:
             self._closed = True
             for _thread, db in self._connections:

@@ -68,5 +68,9 @@ class SchemaTooNew(SchemaError):
         )
 
 
+class StoreBusy(StoreError):
+    """Another connection held the write lock for longer than the busy timeout (HTTP 503)."""
+
+
 class StoreClosed(StoreError):
     """The store was used after :meth:`Store.close`."""

@@ -18,6 +18,7 @@ import sqlite_utils
 from backend.store import values as v
 from backend.store.database import Store
 from backend.store.errors import Conflict, InvalidValue, NotFound
+from backend.store.procs import is_running
 from backend.store.records import Job, Page
 
 log = logging.getLogger(__name__)
@@ -27,6 +28,7 @@ _NEXT: dict[str, tuple[str, ...]] = {
     "running": ("running", "succeeded", "failed", "cancelled"),
 }
 _UNSET: Any = object()
+ORPHANED = "interrupted: job process ended without reporting a result"
 
 
 def _from_row(r: dict[str, Any]) -> Job:
@@ -170,3 +172,22 @@ def request_cancel(store: Store, *, job_id: int) -> Job:
         else:
             raise Conflict(f"job {job_id} already {row['status']}; nothing to cancel")
     return get_job(store, job_id=job_id)
+
+
+def fail_orphaned_jobs(store: Store) -> list[int]:
+    """Mark ``running`` jobs whose process (``pid``) has ended as ``failed``; return their ids.
+
+    For the job runner at start-up: a job killed with its parent never
+    reports. Jobs without a pid are left alone (they may still be starting).
+    """
+    with store.write() as db:
+        rows = db.execute("SELECT id, pid FROM jobs WHERE status = 'running'").fetchall()
+        dead = [job_id for job_id, pid in rows if pid is not None and not is_running(pid)]
+        for job_id in dead:
+            db.execute(
+                "UPDATE jobs SET status = 'failed', message = ?, ended_at = ? WHERE id = ?",
+                (ORPHANED, v.now_iso(), job_id),
+            )
+    for job_id in dead:
+        log.warning("job %d: %s; marked failed", job_id, ORPHANED)
+    return dead

@@ -11,7 +11,6 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,11 +20,13 @@ from backend.store.database import Store
 from backend.store.episodes import get_episode, require_episode
 from backend.store.errors import EpisodeClosed, InvalidValue, NotFound
 from backend.store.images import Encoded, check_image, encode
+from backend.store.procs import is_running, process_start
 from backend.store.records import Episode
 
 log = logging.getLogger(__name__)
 
 INTERRUPTED = "interrupted: process ended while recording"
+CLOSED = "store closed while recording"
 
 _INSERT_STEP = (
     "INSERT INTO steps (episode_id, idx, t, joints, measured_pose, desired_pose, action,"
@@ -35,32 +36,6 @@ _INSERT_FRAME = (
     "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
     " VALUES (?,?,?,?,?,?,?,?)"
 )
-
-
-def _process_start(pid: int) -> str | None:
-    """Start time of ``pid`` (clock ticks since boot, from /proc), None if gone or a zombie."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    fields = stat[stat.rfind(")") + 2 :].split()  # after "pid (comm) "
-    if fields[0] in ("Z", "X"):
-        return None
-    return fields[19]
-
-
-def _alive(pid: int | None, start: str | None) -> bool:
-    if pid is None:
-        return False
-    if Path("/proc/self/stat").exists():
-        return start is not None and _process_start(pid) == start
-    try:  # no /proc: fall back to a signal-0 probe
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def begin_episode(
@@ -129,10 +104,11 @@ def begin_episode(
                 notes,
                 v.now_iso(),
                 pid,
-                _process_start(pid),
+                process_start(pid),
             ),
         )
         episode_id = int(cur.lastrowid or 0)
+    store.recording.add(episode_id)
     log.info("episode %d: recording %s %s", episode_id, kind, task)
     return get_episode(store, episode_id=episode_id)
 
@@ -194,6 +170,12 @@ def append_step(
         status, index = found
         if status != "recording":
             raise EpisodeClosed(episode_id, status)
+        if index > 0:
+            (last_t,) = db.execute(
+                "SELECT t FROM steps WHERE episode_id = ? AND idx = ?", (episode_id, index - 1)
+            ).fetchone()
+            if row[0] < last_t:
+                raise InvalidValue("t", f"{row[0]} s is before the previous step's {last_t} s")
         db.execute(_INSERT_STEP, (episode_id, index, *row))
         for camera, e in encoded.items():
             db.execute(
@@ -264,6 +246,7 @@ def _end(store: Store, episode_id: int, sets: dict[str, Any]) -> Episode:
             raise EpisodeClosed(episode_id, row["status"])
         assignments = ", ".join(f"{k} = ?" for k in sets)
         db.execute(f"UPDATE episodes SET {assignments} WHERE id = ?", (*sets.values(), episode_id))
+    store.recording.discard(episode_id)
     log.info("episode %d: %s", episode_id, sets["status"])
     return get_episode(store, episode_id=episode_id)
 
@@ -278,7 +261,7 @@ def recover_interrupted(store: Store) -> list[int]:
         rows = db.execute(
             "SELECT id, recorder_pid, recorder_start FROM episodes WHERE status = 'recording'"
         ).fetchall()
-        dead = [r[0] for r in rows if not _alive(r[1], r[2])]
+        dead = [r[0] for r in rows if not is_running(r[1], r[2])]
         for episode_id in dead:
             db.execute(
                 "UPDATE episodes SET status = 'aborted', abort_reason = ?, ended_at = ? WHERE id = ?",
@@ -287,3 +270,15 @@ def recover_interrupted(store: Store) -> list[int]:
     for episode_id in dead:
         log.warning("episode %d: %s; marked aborted", episode_id, INTERRUPTED)
     return dead
+
+
+def abort_unfinished(store: Store) -> list[int]:
+    """Abort the episodes this store object began and never ended (used by ``close``)."""
+    ended = []
+    for episode_id in sorted(store.recording):
+        try:
+            abort_episode(store, episode_id=episode_id, reason=CLOSED)
+            ended.append(episode_id)
+        except (EpisodeClosed, NotFound):  # ended by another process meanwhile
+            store.recording.discard(episode_id)
+    return ended

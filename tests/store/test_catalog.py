@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import cv2
 import numpy as np
 import pytest
@@ -132,3 +136,16 @@ def test_models_record_where_a_checkpoint_came_from(store: st.Store) -> None:
     assert rollout.policy_id == m.id
     with pytest.raises(st.NotFound, match="model 42"):
         st.begin_episode(store, kind="rollout", task="FlatHandleOpen", policy_id=42)
+
+
+def test_jobs_whose_process_died_are_marked_failed(store: st.Store) -> None:
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    dead = st.create_job(store, kind="train", config={})
+    st.update_job(store, job_id=dead.id, status="running", pid=gone.pid)
+    alive = st.create_job(store, kind="train", config={})
+    st.update_job(store, job_id=alive.id, status="running", pid=os.getpid())
+    assert st.fail_orphaned_jobs(store) == [dead.id]
+    failed = st.get_job(store, job_id=dead.id)
+    assert failed.status == "failed" and "without reporting" in failed.message
+    assert st.get_job(store, job_id=alive.id).status == "running"

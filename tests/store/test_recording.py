@@ -72,3 +72,26 @@ def test_replay_needs_its_raw_parent(store: st.Store) -> None:
         st.begin_episode(store, kind="replay", task="FlatHandleOpen", parent_id=42)
     with pytest.raises(st.NotFound, match="calibration 7 not found"):
         st.begin_episode(store, kind="raw", task="FlatHandleOpen", calibration_id=7)
+
+
+def test_time_may_not_run_backwards(store: st.Store) -> None:
+    ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    st.append_step(
+        store, episode_id=ep.id, t=0.2, measured_pose=POSE, desired_pose=POSE, sts_mode="visual"
+    )
+    with pytest.raises(st.InvalidValue, match="before the previous step"):
+        st.append_step(
+            store, episode_id=ep.id, t=0.1, measured_pose=POSE, desired_pose=POSE, sts_mode="visual"
+        )
+    assert st.get_episode(store, episode_id=ep.id).step_count == 1
+
+
+def test_closing_the_store_aborts_what_it_was_recording(store_path) -> None:
+    store = st.Store.open(store_path)
+    done = record(store, steps=1, images=False)
+    open_ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    store.close()
+    with st.Store.open(store_path) as again:
+        assert st.get_episode(again, episode_id=done.id).status == "complete"
+        closed = st.get_episode(again, episode_id=open_ep.id)
+        assert closed.status == "aborted" and closed.abort_reason == "store closed while recording"
