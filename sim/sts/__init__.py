@@ -1,0 +1,33 @@
+"""The simulated STS sensor (DESIGN.md section 4).
+
+- :mod:`sim.sts.config`: :class:`StsSimConfig`, the sensor's settings;
+- :mod:`sim.sts.geometry`: ids, pinhole intrinsics, camera-in-tool transform;
+- :mod:`sim.sts.forces`: the contact wrench on the pad (solver or pad springs);
+- :mod:`sim.sts.deformation`: ray-grid footprint, Winkler indentation, dot field;
+- :mod:`sim.sts.drawing`: tactile and visual frames in NumPy/OpenCV;
+- :mod:`sim.sts.scene_view`: the sensor camera's MuJoCo render, membrane hidden;
+- :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``;
+- :mod:`sim.sts.rig` and :mod:`sim.sts.bench`: a fixed calibration object in front of
+  the twin's finger, and ``sts-studio bench sensor``.
+
+``StsSimulator`` and ``StsSimConfig`` are imported lazily so that loading the command
+table (``sim.sts.commands``) stays fast.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["StsSimConfig", "StsSimulator"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "StsSimulator":
+        from sim.sts.simulator import StsSimulator
+
+        return StsSimulator
+    if name == "StsSimConfig":
+        from sim.sts.config import StsSimConfig
+
+        return StsSimConfig
+    raise AttributeError(f"module 'sim.sts' has no attribute {name!r}")

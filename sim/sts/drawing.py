@@ -1,0 +1,85 @@
+"""Drawing STS frames in NumPy/OpenCV: lit membrane, anti-aliased dots, noise, blur.
+
+Images are (height, width, 3) RGB; float32 0-255 while composing, uint8 out.
+Everything static (LED-lit background, solid dot colour, tint, noise tables) is
+computed once in :class:`FrameDrawer`; per frame the dots are drawn as anti-aliased
+discs at 1/16 px precision (``cv2.circle`` with ``shift=4``) into a coverage mask
+that blends the dot colour over the background.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from sim.sts.config import StsSimConfig
+
+NOISE_TABLES = 8
+SHIFT = 4  # cv2 fixed-point bits: 1/16 px
+
+
+class FrameDrawer:
+    """Composes tactile and visual frames for one image size and colour setting."""
+
+    def __init__(self, config: StsSimConfig):
+        c = self.config = config
+        h, w = c.height, c.width
+        ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+        cx, cy = (w - 1) / 2, (h - 1) / 2
+        rn2 = ((xs - cx) / cx) ** 2 + ((ys - cy) / cy) ** 2
+        vignette = 1.0 - c.vignette * rn2 / 2.0
+        edge = np.minimum.reduce([xs, ys, w - 1 - xs, h - 1 - ys])
+        ring = np.exp(-edge / c.ring_px) if c.ring_px > 0 else np.zeros_like(xs)
+        bg = vignette[..., None] * np.asarray(c.background, np.float32)
+        bg = bg * (1 - ring[..., None]) + ring[..., None] * np.asarray(c.ring_colour, np.float32)
+        self.tactile_base = np.ascontiguousarray(bg, np.float32)
+        self.dot_image = np.empty((h, w, 3), np.float32)
+        self.dot_image[:] = np.asarray(c.dot_colour, np.float32)
+        self.tint = np.empty((h, w, 3), np.float32)
+        self.tint[:] = np.asarray(c.visual_tint, np.float32) * c.visual_tint_alpha
+        self._mask = np.zeros((h, w), np.uint8)
+        rng = np.random.default_rng(c.seed)
+        self._noise = rng.normal(0.0, c.noise, (NOISE_TABLES, h, w, 3)).astype(np.float32)
+        self._rng = rng
+
+    def coverage(self, dots_px: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
+        """(H, W) float32 anti-aliased coverage in [0, 1] of discs at (N, 2) px, radii (N,)."""
+        mask = self._mask
+        mask[:] = 0
+        scale = float(1 << SHIFT)
+        # cv2 puts integer coordinates at pixel centres, as our pixel convention does
+        centres = np.rint(np.asarray(dots_px) * scale).astype(np.int64).tolist()
+        radii = np.rint(np.asarray(radius_px) * scale).astype(np.int64).tolist()
+        for (x, y), r in zip(centres, radii, strict=True):
+            cv2.circle(mask, (x, y), r, 255, -1, cv2.LINE_AA, SHIFT)
+        return cv2.multiply(mask, 1.0 / 255.0, dtype=cv2.CV_32F)
+
+    def _finish(self, img: np.ndarray) -> np.ndarray:
+        c = self.config
+        if c.noise > 0:
+            img = cv2.add(img, self._noise[self._rng.integers(NOISE_TABLES)])
+        out = cv2.convertScaleAbs(img)  # saturates to 0..255
+        if c.blur_sigma_px > 0:
+            out = cv2.GaussianBlur(out, (3, 3), c.blur_sigma_px)
+        return out
+
+    def tactile(
+        self, dots_px: np.ndarray, radius_px: np.ndarray, scene: np.ndarray | None = None
+    ) -> np.ndarray:
+        """LEDs on: lit membrane, bright dots; ``scene`` (H, W, 3) uint8 shows faintly."""
+        base = self.tactile_base
+        alpha = self.config.tactile_scene_alpha
+        if scene is not None and alpha > 0:
+            base = cv2.scaleAdd(scene.astype(np.float32), alpha, base)
+        cov = self.coverage(dots_px, radius_px)
+        img = cv2.blendLinear(self.dot_image, base, cov, 1.0 - cov)
+        return self._finish(img)
+
+    def visual(self, scene: np.ndarray, dots_px: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
+        """LEDs off: the scene through the clear membrane, its tint and faint dots."""
+        c = self.config
+        img = cv2.scaleAdd(scene.astype(np.float32), 1.0 - c.visual_tint_alpha, self.tint)
+        if c.visual_dot_alpha > 0:
+            cov = self.coverage(dots_px, radius_px) * c.visual_dot_alpha
+            img = cv2.blendLinear(self.dot_image, img, cov, 1.0 - cov)
+        return self._finish(img)
