@@ -93,8 +93,8 @@
                       <geom class="visual" type="box" size="0.025 0.09 0.03" pos="0 0 0.03"/>
                       <geom class="visual" type="cylinder" size="0.04 0.006" pos="0 0 0.006" material="panda_black"/>
                       <geom class="collision" type="box" size="0.03 0.095 0.035" pos="0 0 0.03"/>
-                      <camera name="wrist_camera" pos="0.075 0 0.035" xyaxes="0 1 0 0.89 0 0.45" fovy="62"/>
-                      <geom class="visual" type="box" size="0.012 0.02 0.015" pos="0.065 0 0.03" material="panda_black"/>
+                      <camera name="wrist_camera" pos="-0.075 0 0.035" xyaxes="-0.89 0 0.45 0 1 0" fovy="62"/>
+                      <geom class="visual" type="box" size="0.012 0.02 0.015" pos="-0.065 0 0.03" material="panda_black"/>
                       <!-- STS finger: housing 36 x 26 mm, membrane 0.1215 m from the flange -->
                       <body name="sts_finger" pos="0 0 0.06" quat="0.7071068 0 0 0.7071068">
                         <inertial mass="0.12" pos="0 0 0.03" diaginertia="4e-5 4e-5 2e-5"/>
