@@ -36,6 +36,9 @@ class BenchStoreConfig:
     )
     jpeg_quality: int = field(default=90, metadata={"help": "wrist JPEG quality 1..100"})
     png_compression: int = field(default=1, metadata={"help": "PNG compression level 0..9"})
+    png_min_saving: float = field(
+        default=0.2, metadata={"help": "store a PNG uncompressed if deflate saves less (0: never)"}
+    )
     sts_noise: float = field(
         default=0.0, metadata={"help": "sensor noise std added to STS frames (grey levels)"}
     )
@@ -54,6 +57,8 @@ class BenchStoreConfig:
             raise ConfigError(f"--jpeg-quality {self.jpeg_quality}: must be in 1..100")
         if not 0 <= self.png_compression <= 9:
             raise ConfigError(f"--png-compression {self.png_compression}: must be in 0..9")
+        if not 0.0 <= self.png_min_saving < 1.0:
+            raise ConfigError(f"--png-min-saving {self.png_min_saving}: must be in [0, 1)")
         if not 0 <= self.sts_noise <= 50:
             raise ConfigError(f"--sts-noise {self.sts_noise}: must be in 0..50")
 
@@ -72,6 +77,7 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
         wrist_format=config.wrist_format,
         wrist_jpeg_quality=config.jpeg_quality,
         png_compression=config.png_compression,
+        png_min_saving=config.png_min_saving,
     ) as store:
 
         def episode(n: int) -> tuple[int, list[float]]:

@@ -35,6 +35,9 @@ class Store:
 
     ``wrist_format``/``wrist_jpeg_quality`` choose how wrist frames are
     encoded (STS frames are always lossless PNG: the markers matter).
+    ``png_compression`` is the deflate level (0-9); a frame that deflate
+    shrinks by less than ``png_min_saving`` (noisy sensor frames) is stored
+    uncompressed, which decodes about 3x faster (see images.encode).
     """
 
     def __init__(
@@ -45,12 +48,14 @@ class Store:
         wrist_format: WristFormat,
         wrist_jpeg_quality: int,
         png_compression: int,
+        png_min_saving: float,
     ) -> None:
         self.path = path
         self.busy_timeout_s = busy_timeout_s
         self.wrist_format: WristFormat = wrist_format
         self.wrist_jpeg_quality = wrist_jpeg_quality
         self.png_compression = png_compression
+        self.png_min_saving = png_min_saving
         self._local = threading.local()
         self._lock = threading.Lock()
         self._connections: list[tuple[threading.Thread, sqlite_utils.Database]] = []
@@ -67,6 +72,7 @@ class Store:
         wrist_format: WristFormat = "jpeg",
         wrist_jpeg_quality: int = 90,
         png_compression: int = 1,
+        png_min_saving: float = 0.2,
         recover: bool = True,
     ) -> Store:
         """Open (creating or migrating) the store file at ``path``.
@@ -82,6 +88,8 @@ class Store:
             raise InvalidValue("wrist_jpeg_quality", f"{wrist_jpeg_quality} is not in 1..100")
         if not 0 <= int(png_compression) <= 9:
             raise InvalidValue("png_compression", f"{png_compression} is not in 0..9")
+        if not 0.0 <= float(png_min_saving) < 1.0:
+            raise InvalidValue("png_min_saving", f"{png_min_saving} is not a fraction in [0, 1)")
         if busy_timeout_s <= 0:
             raise InvalidValue("busy_timeout_s", f"{busy_timeout_s} must be > 0 seconds")
         path = Path(path)
@@ -92,6 +100,7 @@ class Store:
             wrist_format=wrist_format,
             wrist_jpeg_quality=int(wrist_jpeg_quality),
             png_compression=int(png_compression),
+            png_min_saving=float(png_min_saving),
         )
         try:
             db = store.db

@@ -46,25 +46,49 @@ def check_image(field: str, image: object) -> np.ndarray:
 
 
 def encode(
-    image: np.ndarray, fmt: ImageFormat, *, jpeg_quality: int = 90, png_compression: int = 1
+    image: np.ndarray,
+    fmt: ImageFormat,
+    *,
+    jpeg_quality: int = 90,
+    png_compression: int = 1,
+    png_min_saving: float = 0.2,
 ) -> Encoded:
-    """Encode a checked uint8 image (see :func:`check_image`)."""
+    """Encode a checked uint8 image (see :func:`check_image`).
+
+    png_min_saving: when deflate saves less than this fraction of the raw
+    size (noisy frames), store the PNG uncompressed instead: a few per cent
+    more bytes, but about 3x faster to decode and encode. 0 disables.
+    """
     pixels = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else image
     if fmt == "png":
-        # No PNG row filters: on rig frames they shrink files by only 2-12 % but
-        # cost ~20 % of the decode time, and reads of whole episodes are the
-        # slow path (see ``sts-studio bench store``).
-        params = [cv2.IMWRITE_PNG_COMPRESSION, png_compression]
-        params += [cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE]
-        ok, buf = cv2.imencode(".png", pixels, params)
+        data = _png(pixels, png_compression)
+        if png_compression > 0 and len(data) > (1.0 - png_min_saving) * pixels.nbytes:
+            data = _png(pixels, 0)
     elif fmt == "jpeg":
         ok, buf = cv2.imencode(".jpg", pixels, [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
+        if not ok:  # pragma: no cover - OpenCV refuses only broken input
+            raise InvalidValue("image", f"OpenCV could not encode a {image.shape} array as JPEG")
+        data = buf.tobytes()
     else:
         raise InvalidValue.choice("format", fmt, tuple(MEDIA_TYPES))
-    if not ok:  # pragma: no cover - OpenCV refuses only broken input
-        raise InvalidValue("image", f"OpenCV could not encode a {image.shape} array as {fmt}")
     channels = 1 if image.ndim == 2 else 3
-    return Encoded(fmt, buf.tobytes(), image.shape[0], image.shape[1], channels)
+    return Encoded(fmt, data, image.shape[0], image.shape[1], channels)
+
+
+def _png(pixels: np.ndarray, level: int) -> bytes:
+    # No PNG row filters: on rig frames they shrink files by only 2-12 % but
+    # cost ~20 % of the decode time, and reads of whole episodes are the slow
+    # path (see ``sts-studio bench store``).
+    params = [
+        cv2.IMWRITE_PNG_COMPRESSION,
+        level,
+        cv2.IMWRITE_PNG_FILTER,
+        cv2.IMWRITE_PNG_FILTER_NONE,
+    ]
+    ok, buf = cv2.imencode(".png", pixels, params)
+    if not ok:  # pragma: no cover - OpenCV refuses only broken input
+        raise InvalidValue("image", f"OpenCV could not encode a {pixels.shape} array as PNG")
+    return buf.tobytes()
 
 
 def decode(data: bytes, channels: int = 3) -> np.ndarray:

@@ -197,6 +197,7 @@ def _encode_images(store: Store, images: Mapping[str, np.ndarray]) -> dict[str, 
             fmt,
             jpeg_quality=store.wrist_jpeg_quality,
             png_compression=store.png_compression,
+            png_min_saving=store.png_min_saving,
         )
     return out
 

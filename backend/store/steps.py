@@ -1,8 +1,13 @@
 """Reading an episode's steps (signals, optionally with decoded frames) and single frames.
 
-Frames live in their own table, keyed by (episode, step index, camera):
-reading signals never touches image bytes, and a viewer scrubbing through
-an episode fetches one encoded frame at a time (:func:`get_frame`).
+Frames live in their own table, keyed by (episode, step index, camera),
+each with its own format and shape: cameras can be absent or added without
+a migration, and a viewer scrubbing through an episode fetches one encoded
+frame at a time (:func:`get_frame`). Measured against blobs inline in the
+steps rows (20 episodes x 120 steps of bench frames, shared 2-core
+machine): insert + commit the same (0.15 ms/step), one episode's signals
+0.5 vs 0.3 ms, but a signal scan over every episode 2.0 vs 3.2 ms, because
+inline blobs leave 0.5-4 kB of each image on the steps table's own pages.
 """
 
 from __future__ import annotations

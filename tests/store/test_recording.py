@@ -95,3 +95,22 @@ def test_closing_the_store_aborts_what_it_was_recording(store_path) -> None:
         assert st.get_episode(again, episode_id=done.id).status == "complete"
         closed = st.get_episode(again, episode_id=open_ep.id)
         assert closed.status == "aborted" and closed.abort_reason == "store closed while recording"
+
+
+def test_noisy_sts_frames_stay_lossless(store: st.Store) -> None:
+    """A frame deflate cannot shrink is stored uncompressed, still as an exact PNG."""
+    noisy = np.random.default_rng(0).integers(0, 256, (120, 212, 3), dtype=np.uint8)
+    ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    st.append_step(
+        store,
+        episode_id=ep.id,
+        t=0,
+        measured_pose=POSE,
+        desired_pose=POSE,
+        sts_mode="tactile",
+        images={"sts": noisy, "wrist": noisy[:, :, 0].copy()},
+    )
+    (step,) = st.get_steps(store, episode_id=ep.id, images=True)
+    np.testing.assert_array_equal(step.images["sts"], noisy)
+    assert step.images["wrist"].shape == (120, 212)  # grey frames keep one channel
+    assert st.get_frame(store, episode_id=ep.id, index=0, camera="sts").data.startswith(b"\x89PNG")
