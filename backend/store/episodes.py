@@ -48,6 +48,8 @@ class EpisodeFilter:
     status: str | None = None
     label: str | None = None
     parent_id: int | None = None
+    calibration_id: int | None = None
+    policy_id: int | None = None
     review: bool | None = None
     include_deleted: bool = False
 
@@ -58,13 +60,24 @@ class EpisodeFilter:
             v.choice("outcome", self.outcome, v.OUTCOMES)
         if self.status is not None:
             v.choice("status", self.status, v.STATUSES)
-        v.optional_int("parent_id", self.parent_id)
+        for key in ("parent_id", "calibration_id", "policy_id"):
+            v.optional_int(key, getattr(self, key))
+        if self.review is not None and not isinstance(self.review, bool):
+            raise InvalidValue("review", f"{self.review!r} is not true or false")
 
     def where(self) -> tuple[str, list[Any]]:
         """SQL WHERE clause (without the keyword) and its parameters."""
         clauses: list[str] = []
         params: list[Any] = []
-        for column in ("kind", "task", "outcome", "status", "parent_id"):
+        for column in (
+            "kind",
+            "task",
+            "outcome",
+            "status",
+            "parent_id",
+            "calibration_id",
+            "policy_id",
+        ):
             value = getattr(self, column)
             if value is not None:
                 clauses.append(f"{column} = ?")

@@ -95,6 +95,10 @@ class Page(Generic[T]):
     limit: int
     offset: int
 
+    def to_dict(self) -> dict[str, Any]:
+        items = [i.to_dict() if isinstance(i, Record) else i for i in self.items]
+        return {"items": items, "total": self.total, "limit": self.limit, "offset": self.offset}
+
 
 @dataclass(frozen=True)
 class Calibration(Record):

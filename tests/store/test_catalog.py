@@ -134,6 +134,8 @@ def test_models_record_where_a_checkpoint_came_from(store: st.Store) -> None:
         )
     rollout = st.begin_episode(store, kind="rollout", task="FlatHandleOpen", policy_id=m.id)
     assert rollout.policy_id == m.id
+    page = st.list_episodes(store, policy_id=m.id, status="recording")
+    assert page.to_dict()["items"][0]["id"] == rollout.id and page.to_dict()["total"] == 1
     with pytest.raises(st.NotFound, match="model 42"):
         st.begin_episode(store, kind="rollout", task="FlatHandleOpen", policy_id=42)
 
