@@ -35,6 +35,8 @@ class ImageEncoder(nn.Module):
         self.trunk = ResNet18Trunk(width=width, stages=stages)
         self.keypoints = nn.Conv2d(self.trunk.out_channels, keypoints, kernel_size=1)
         self.soft_argmax = SpatialSoftArgmax()
+        self.mean: torch.Tensor
+        self.std: torch.Tensor
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1))
         self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1))
         self.out_features = 2 * keypoints
@@ -89,16 +91,21 @@ class PolicyNet(nn.Module):
             parts.append(self.encoders[key](x))
         return self.head(self.fused(torch.cat(parts, dim=-1)))
 
+    def image_encoder(self, key: str) -> ImageEncoder:
+        enc = self.encoders[key]
+        assert isinstance(enc, ImageEncoder), key
+        return enc
+
     def load_pretrained(self, path: Path | None = None) -> str:
         """Put ImageNet weights in every image encoder if available; return their source."""
         image_keys = [k for k in self.spec.observations if k in IMAGE_KEYS]
         if not image_keys:
             self.weights_source = "none (no image inputs)"
             return self.weights_source
-        first = self.encoders[image_keys[0]].trunk
-        source = load_imagenet_weights(first, path)
-        for key in image_keys[1:]:
-            self.encoders[key].trunk.load_state_dict(first.state_dict())
+        trunks = [self.image_encoder(k).trunk for k in image_keys]
+        source = load_imagenet_weights(trunks[0], path)
+        for trunk in trunks[1:]:
+            trunk.load_state_dict(trunks[0].state_dict())
         self.weights_source = source
         return source
 

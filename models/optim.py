@@ -10,7 +10,8 @@ from models.profiles import TrainProfile
 
 def parameter_groups(net: nn.Module, weight_decay: float) -> list[dict]:
     """Two groups: tensors with >= 2 dims (kernels) decay; biases, norm scales, scalars do not."""
-    decay, no_decay = [], []
+    decay: list[nn.Parameter] = []
+    no_decay: list[nn.Parameter] = []
     for _name, p in net.named_parameters():
         if not p.requires_grad:
             continue
@@ -25,7 +26,7 @@ def make_optimizer(net: nn.Module, profile: TrainProfile) -> torch.optim.AdamW:
     return torch.optim.AdamW(
         parameter_groups(net, profile.weight_decay),
         lr=profile.lr,
-        betas=tuple(profile.betas),
+        betas=(profile.betas[0], profile.betas[1]),
         weight_decay=profile.weight_decay,
     )
 

@@ -82,8 +82,11 @@ def load_imagenet_weights(trunk: ResNet18Trunk, path: Path | None = None) -> str
     if path is not None:
         try:
             state = torch.load(Path(path), map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError, EOFError, ValueError) as exc:
-            raise ModelsError(f"cannot read ImageNet weights file {path}: {exc}") from exc
+        except Exception as exc:  # missing, truncated, not a torch file, unsafe pickle
+            raise ModelsError(
+                f"cannot read ImageNet weights file {path} ({type(exc).__name__}); expected "
+                "torchvision's resnet18-*.pth"
+            ) from exc
         _apply(trunk, state, str(path))
         return f"file:{path}"
     for cached in _cached_files():

@@ -1,7 +1,7 @@
 """Datasets from the episode store (backend.store) as training samples.
 
 A store dataset is a named selection of episode ids. Its usable episodes (status
-``complete``; aborted and deleted ones are skipped, as the store keeps them for review only)
+``complete``; episodes soft-deleted since are skipped)
 are read one at a time, their frames decoded and resized into the in-memory cache of
 :func:`models.dataset.build_dataset`. Cameras map to observation keys: ``wrist`` ->
 ``wrist_rgb``, ``sts`` -> ``sts_rgb``. Mode labels come from the step's ``mode_label`` (the
@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from backend import store as st
+from backend.store import datasets as store_datasets
 from models.dataset import SampleDataset, build_dataset
 from models.episodes import EpisodeRecord, StepRecord
 from models.errors import DatasetError
@@ -39,27 +40,20 @@ class StoreDatasetInfo:
 
 
 def dataset_info(store: st.Store, name: str) -> StoreDatasetInfo:
-    """Look a dataset up by name; DatasetError naming the known datasets if it is missing."""
-    getter = getattr(st, "get_dataset", None)
-    if getter is not None:
-        try:
-            ds = getter(store, name=name)
-            return StoreDatasetInfo(ds.name, list(ds.episode_ids), ds.calibration_id)
-        except st.NotFound:
-            pass
-    else:  # the store's dataset functions had not landed yet: read the table (schema v1)
-        row = store.db.execute(
-            "SELECT name, episode_ids, calibration_id FROM datasets WHERE name = ?", (name,)
-        ).fetchone()
-        if row is not None:
-            import json
+    """Look a dataset up by name (soft-deleted episodes left out).
 
-            return StoreDatasetInfo(row[0], list(json.loads(row[1])), row[2])
-    names = [r[0] for r in store.db.execute("SELECT name FROM datasets ORDER BY name")]
-    raise DatasetError(
-        f"no dataset named {name!r} in {store.path}; known datasets: "
-        f"{', '.join(names) if names else '(none yet)'}"
-    )
+    DatasetError naming the known datasets if there is none called ``name``.
+    """
+    try:
+        ds = store_datasets.get_dataset(store, name=name)
+    except st.NotFound:
+        names = sorted(d.name for d in store_datasets.list_datasets(store))
+        raise DatasetError(
+            f"no dataset named {name!r} in {store.path}; known datasets: "
+            f"{', '.join(names) if names else '(none yet)'}"
+        ) from None
+    ids = store_datasets.resolve_dataset(store, name=name, skip_deleted=True)
+    return StoreDatasetInfo(ds.name, list(ids), ds.calibration_id)
 
 
 def _step_record(step: Any) -> StepRecord:
@@ -108,7 +102,9 @@ def load_store_dataset(
     observations = validate_keys(observations)
     info = dataset_info(store, name)
     if not info.episode_ids:
-        raise DatasetError(f"dataset {name!r} holds no episodes; add episodes to it first")
+        raise DatasetError(
+            f"dataset {name!r} holds no usable episodes (all deleted); make a new dataset"
+        )
     data = build_dataset(
         iter_episodes(store, info.episode_ids, observations),
         observations,

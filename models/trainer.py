@@ -1,8 +1,8 @@
 """The behaviour-cloning loop: MSE on the action, AdamW, clipping, checkpoints, resume.
 
 One :class:`Trainer` trains one policy on one cached :class:`~models.dataset.SampleDataset`
-with one profile and seed. ``run`` calls ``progress`` every ``log_every`` steps and at the
-end, checks ``should_stop`` every step (then saves and raises TrainingCancelled), writes the
+with one profile and seed. ``run`` calls ``progress`` after its first step, every
+``log_every`` steps and at the end, checks ``should_stop`` every step (then saves and raises TrainingCancelled), writes the
 checkpoint every ``checkpoint_every`` steps and at the end, and resumes from an existing
 checkpoint when asked.
 """
@@ -167,7 +167,7 @@ class Trainer:
             load_s += t1 - t0
             total_s += t2 - t0
             done += 1
-            if self.step % p.log_every == 0 or self.step == p.steps:
+            if done == 1 or self.step % p.log_every == 0 or self.step == p.steps:
                 self.loss_curve.append((self.step, loss_value))
                 if progress is not None:
                     progress(self._report(loss_value, lr, done, load_s, total_s))

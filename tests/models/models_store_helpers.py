@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import json
-
 from backend import store as st
-from backend.store import values as v
+from backend.store import datasets
 from models.episodes import EpisodeRecord
 
 
@@ -33,13 +31,4 @@ def record_episodes(store: st.Store, episodes: list[EpisodeRecord], task: str = 
 
 
 def make_dataset(store: st.Store, name: str, episode_ids: list[int]) -> None:
-    """A named dataset: through the store's own function once it exists, else its table."""
-    create = getattr(st, "create_dataset", None)
-    if create is not None:
-        create(store, name=name, episode_ids=episode_ids)
-        return
-    with store.write() as db:
-        db.execute(
-            "INSERT INTO datasets (name, episode_ids, created_at) VALUES (?, ?, ?)",
-            (name, json.dumps(episode_ids), v.now_iso()),
-        )
+    datasets.create_dataset(store, name=name, episode_ids=episode_ids)

@@ -99,7 +99,7 @@ def test_resume_continues_from_the_saved_step(tiny_profile, tiny_data, tmp_path)
     assert second.resume() == 7
     steps_seen = []
     result = second.run(lambda p: steps_seen.append(p.step))
-    assert steps_seen == [10, 15, 20] and result.step == 20
+    assert steps_seen == [8, 10, 15, 20] and result.step == 20
     a = load_checkpoint(straight.checkpoint).model
     b = load_checkpoint(result.checkpoint).model
     for key in a:

@@ -24,10 +24,11 @@ def store(tmp_path):
 def test_store_dataset_gives_the_same_samples_as_the_episodes(store):
     eps = make_episodes(n_episodes=3, steps=5, width=32, height=24)
     ids = record_episodes(store, eps)
-    st.abort_episode(store, episode_id=st.begin_episode(store, kind="raw", task="x").id, reason="r")
-    make_dataset(store, "demos", [*ids, ids[-1] + 1])  # the aborted one is skipped
+    extra = record_episodes(store, make_episodes(n_episodes=1, steps=3, width=32, height=24))
+    make_dataset(store, "demos", [*ids, *extra])
+    st.delete_episode(store, episode_id=extra[0], reason="operator slipped")
     ds, info = load_store_dataset(store, "demos", ALL_KEYS, image_size=(32, 24))
-    assert info.episode_ids[:3] == ids and ds.episode_ids == ids
+    assert info.episode_ids == ids and ds.episode_ids == ids  # the deleted one is left out
     ref = build_dataset(eps, ALL_KEYS, image_size=(32, 24))
     assert ds.has_mode and ds.targets.shape == ref.targets.shape == (12, 7)
     np.testing.assert_allclose(ds.targets.numpy(), ref.targets.numpy(), atol=1e-6)
@@ -38,11 +39,13 @@ def test_store_dataset_gives_the_same_samples_as_the_episodes(store):
 
 
 def test_missing_or_empty_store_dataset_is_refused(store):
-    make_dataset(store, "empty", [])
-    with pytest.raises(DatasetError, match="known datasets: empty"):
+    ids = record_episodes(store, make_episodes(n_episodes=1, steps=3, width=32, height=24))
+    make_dataset(store, "gone", ids)
+    st.delete_episode(store, episode_id=ids[0], reason="bad demo")
+    with pytest.raises(DatasetError, match="known datasets: gone"):
         load_store_dataset(store, "nope", ("rel_pose",), (32, 24))
-    with pytest.raises(DatasetError, match="holds no episodes"):
-        load_store_dataset(store, "empty", ("rel_pose",), (32, 24))
+    with pytest.raises(DatasetError, match="no usable episodes"):
+        load_store_dataset(store, "gone", ("rel_pose",), (32, 24))
     ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
     st.finish_episode(store, episode_id=ep.id)
     make_dataset(store, "stepless", [ep.id])

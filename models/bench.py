@@ -1,0 +1,106 @@
+"""``sts-studio bench train``: training throughput, loader share and inference latency.
+
+Per profile, on a synthetic in-memory dataset of 212 x 120 images with the wrist + STS +
+relative pose observation set: ``samples_per_s`` (training samples per second over the timed
+steps, after one warm-up step), ``loader_share`` (fraction of step time spent assembling
+batches from the cache) and ``inference_ms`` (median ``Policy.act`` time at batch 1,
+including the resize from 212 x 120). The paper profile runs only a few steps on a CPU.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from models.dataset import build_dataset
+from models.observations import REL_POSE, STS_RGB, WRIST_RGB
+from models.policy import Policy
+from models.profiles import PROFILES, get_profile
+from models.synthetic import make_episodes
+from models.trainer import Progress, Trainer
+from studio.configs import ConfigError
+
+log = logging.getLogger(__name__)
+BENCH_OBSERVATIONS = (WRIST_RGB, STS_RGB, REL_POSE)
+
+
+@dataclass
+class BenchTrainConfig:
+    profiles: tuple[str, ...] = field(
+        default=("paper", "cpu-small"),
+        metadata={"help": f"profiles to time: {', '.join(PROFILES)}"},
+    )
+    paper_steps: int = field(default=4, metadata={"help": "timed steps for the paper profile"})
+    steps: int = field(default=40, metadata={"help": "timed steps for the other profiles"})
+    inference_calls: int = field(default=20, metadata={"help": "timed Policy.act calls"})
+    threads: int | None = field(default=None, metadata={"help": "torch threads (default: torch's)"})
+    json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
+
+    def __post_init__(self) -> None:
+        unknown = [p for p in self.profiles if p not in PROFILES]
+        if unknown:
+            raise ConfigError(f"unknown profiles {unknown}; valid: {', '.join(PROFILES)}")
+        if min(self.paper_steps, self.steps, self.inference_calls) < 1:
+            raise ConfigError("--paper-steps, --steps and --inference-calls must be at least 1")
+
+
+def bench_profile(name: str, steps: int, calls: int, episodes: list) -> dict[str, float]:
+    profile = get_profile(name).with_overrides(
+        steps=steps + 1, pretrained=False, log_every=1, checkpoint_every=10**9
+    )
+    data = build_dataset(
+        episodes, BENCH_OBSERVATIONS, image_size=(profile.image_width, profile.image_height)
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Trainer(data, profile, seed=0, checkpoint_path=Path(tmp) / "bench.pt")
+        seen: list[Progress] = []
+        trainer.run(progress=seen.append)
+    # Progress reports are cumulative; difference out the warm-up step.
+    first, last = seen[0], seen[-1]
+    total_first = profile.batch_size / first.samples_per_s
+    total_last = (last.step * profile.batch_size) / last.samples_per_s
+    load_first, load_last = first.loader_share * total_first, last.loader_share * total_last
+    timed = total_last - total_first
+    policy = Policy(trainer.net)
+    step = episodes[0].steps[0]
+    obs = {WRIST_RGB: step.wrist_rgb, STS_RGB: step.sts_rgb, REL_POSE: np.asarray(step.pose[:7])}
+    policy.act(obs)
+    times = []
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        policy.act(obs)
+        times.append((time.perf_counter() - t0) * 1e3)
+    return {
+        "samples_per_s": steps * profile.batch_size / timed,
+        "loader_share": (load_last - load_first) / timed,
+        "inference_ms": float(np.median(times)),
+    }
+
+
+def run(config: BenchTrainConfig) -> int:
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    episodes = make_episodes(n_episodes=4, steps=30, width=212, height=120, seed=0)
+    results = {}
+    for name in config.profiles:
+        steps = config.paper_steps if name == "paper" else config.steps
+        log.info("bench train: %s, %d timed steps", name, steps)
+        results[name] = bench_profile(name, steps, config.inference_calls, episodes)
+    print(
+        f"training bench: wrist+sts+pose, 212x120 synthetic images, {torch.get_num_threads()} threads"
+    )
+    print(f"{'profile':<10}  {'samples/s':>9}  {'loader share':>12}  {'inference ms':>12}")
+    for name, r in results.items():
+        print(
+            f"{name:<10}  {r['samples_per_s']:>9.1f}  {r['loader_share']:>12.3f}  {r['inference_ms']:>12.1f}"
+        )
+    if config.json:
+        print(json.dumps({"profiles": results}))
+    return 0

@@ -1,0 +1,127 @@
+"""Train one policy on a store dataset and register it: shared by the CLI and the job.
+
+Files go under the data folder: ``models/<dataset>/<observation keys joined by +>/
+<profile>-seed<seed>[-job<id>]/checkpoint.pt``. The store gets a models row (dataset,
+observation set, profile, seed, calibration of the dataset, checkpoint path, metrics).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from backend import store as st
+from backend.datadir import resolve_inside
+from backend.store import models as store_models
+from backend.store.records import Model
+from models.dataset import build_dataset
+from models.episodes import EpisodeRecord
+from models.errors import TrainingCancelled
+from models.request import TrainRequest
+from models.store_data import dataset_info, iter_episodes
+from models.trainer import Progress, Trainer, TrainResult
+
+log = logging.getLogger(__name__)
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class TrainOutcome:
+    result: TrainResult
+    model: Model
+
+
+def run_dir(data_dir: Path, request: TrainRequest, job_id: int | None = None) -> Path:
+    """Where this run's files go (inside the data folder)."""
+    leaf = f"{request.profile}-seed{request.seed}" + (f"-job{job_id}" if job_id is not None else "")
+    return resolve_inside(
+        Path(data_dir), "models", request.dataset, "+".join(request.observations), leaf
+    )
+
+
+def _stoppable(
+    episodes: Iterator[EpisodeRecord], should_stop: Callable[[], bool] | None
+) -> Iterator[EpisodeRecord]:
+    for ep in episodes:
+        if should_stop is not None and should_stop():
+            raise TrainingCancelled("cancelled while loading the dataset")
+        yield ep
+
+
+def train_from_store(
+    store: st.Store,
+    data_dir: Path,
+    request: TrainRequest,
+    job_id: int | None = None,
+    progress: Callable[[Progress], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> TrainOutcome:
+    """Load the dataset, train (resuming if asked and possible), register the model.
+
+    Raises DatasetError, CheckpointError, RequestError or TrainingCancelled (after saving).
+    """
+    profile = request.training_profile()
+    info = dataset_info(store, request.dataset)
+    data = build_dataset(
+        _stoppable(iter_episodes(store, info.episode_ids, request.observations), should_stop),
+        request.observations,
+        image_size=(profile.image_width, profile.image_height),
+        max_episodes=request.max_episodes,
+        name=f"dataset {request.dataset!r}",
+    )
+    out = run_dir(data_dir, request, job_id)
+    trainer = Trainer(
+        data,
+        profile,
+        seed=request.seed,
+        checkpoint_path=out / CHECKPOINT_NAME,
+        weights_path=Path(request.weights_path) if request.weights_path else None,
+        metadata={
+            "dataset": request.dataset,
+            "profile": profile.name,
+            "calibration_id": info.calibration_id,
+            "job_id": job_id,
+        },
+    )
+    if request.resume_from_job is not None:
+        trainer.resume(run_dir(data_dir, request, request.resume_from_job) / CHECKPOINT_NAME)
+    elif request.resume and trainer.checkpoint_path.exists():
+        trainer.resume()
+    log.info(
+        "training %s on %r (%d samples, %s) with %s seed %d for %d steps -> %s",
+        ",".join(request.observations),
+        request.dataset,
+        len(data),
+        "mode output" if data.has_mode else f"fixed mode {data.fixed_mode:+.0f}",
+        profile.name,
+        request.seed,
+        profile.steps,
+        trainer.checkpoint_path,
+    )
+    result = trainer.run(progress=progress, should_stop=should_stop)
+    model = store_models.register_model(
+        store,
+        dataset=request.dataset,
+        observation_set=request.observation_set,
+        profile=profile.name,
+        checkpoint_path=str(result.checkpoint),
+        job_id=job_id,
+        seed=request.seed,
+        calibration_id=info.calibration_id,
+        metrics={
+            "final_loss": result.final_loss,
+            "steps": result.step,
+            "samples": len(data),
+            "episodes": len(data.episode_ids),
+            "outputs": data.targets.shape[1],
+            "weights_source": result.weights_source,
+            "samples_per_s": result.samples_per_s,
+            "loader_share": result.loader_share,
+        },
+    )
+    log.info(
+        "registered model %d (%s), final loss %.4g", model.id, result.checkpoint, result.final_loss
+    )
+    return TrainOutcome(result, model)
