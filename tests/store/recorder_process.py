@@ -7,10 +7,12 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE.parents[1]), str(HERE)]  # the repository and store_helpers
 
-from backend import store as st
-from tests.store.helpers import POSE, record, sts_image, wrist_image
+from store_helpers import POSE, record, sts_image, wrist_image  # noqa: E402
+
+from backend import store as st  # noqa: E402
 
 
 def main(path: str) -> None:

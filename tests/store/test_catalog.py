@@ -9,9 +9,9 @@ import sys
 import cv2
 import numpy as np
 import pytest
+from store_helpers import record
 
 from backend import store as st
-from tests.store.helpers import record
 
 
 def _png() -> bytes:

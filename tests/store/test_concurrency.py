@@ -7,8 +7,9 @@ import sys
 import threading
 from pathlib import Path
 
+from store_helpers import record
+
 from backend import store as st
-from tests.store.helpers import record
 
 HERE = Path(__file__).resolve().parent
 

@@ -10,9 +10,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from store_helpers import record, sts_image
 
 from backend import store as st
-from tests.store.helpers import record, sts_image
 
 HERE = Path(__file__).resolve().parent
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from store_helpers import record
 
 from backend import store as st
-from tests.store.helpers import record
 
 
 def _make(store: st.Store) -> dict[str, st.Episode]:

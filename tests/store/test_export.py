@@ -9,9 +9,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from store_helpers import record, sts_image
 
 from backend import store as st
-from tests.store.helpers import record, sts_image
 
 
 def test_export_writes_frames_signals_and_the_episode_row(store: st.Store, tmp_path: Path) -> None:

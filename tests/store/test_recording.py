@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from store_helpers import JOINTS, POSE, record, sts_image, wrist_image
 
 from backend import store as st
-from tests.store.helpers import JOINTS, POSE, record, sts_image, wrist_image
 
 
 def test_recorded_episode_reads_back_with_lossless_sts_frames(store: st.Store) -> None:
