@@ -258,10 +258,11 @@ def recover_interrupted(store: Store) -> list[int]:
     Episodes recorded by a live process (this one, or another that has the
     store open) are left alone.
     """
+    query = "SELECT id, recorder_pid, recorder_start FROM episodes WHERE status = 'recording'"
+    if not store.db.execute(query).fetchall():
+        return []  # the usual case: no write lock needed
     with store.write() as db:
-        rows = db.execute(
-            "SELECT id, recorder_pid, recorder_start FROM episodes WHERE status = 'recording'"
-        ).fetchall()
+        rows = db.execute(query).fetchall()
         dead = [r[0] for r in rows if not is_running(r[1], r[2])]
         for episode_id in dead:
             db.execute(
