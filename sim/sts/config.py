@@ -56,7 +56,7 @@ class StsSimConfig:
     ray_cols: int = 36
     ray_rows: int = 20
     ray_range_m: float = 0.01
-    foundation_modulus: float = 2.0e7
+    foundation_modulus: float = 1.2e7
     shear_stiffness: float | None = None
     twist_stiffness: float | None = None
     falloff_m: float = 0.004

@@ -28,6 +28,9 @@ from sim.sts.forces import PadWrench
 from sim.sts.geometry import SensorGeometry
 
 DILATION_CORE_M = 0.001
+#: Shear at or above this fraction of mu F_n counts as slipping (sliding friction in
+#: the solver settles a little below the static cap).
+SLIP_FRACTION = 0.95
 
 
 def winkler_depth(gap: np.ndarray, force: float, modulus: float, cell_area: float) -> float:
@@ -146,7 +149,7 @@ class DeformationModel:
         shear = np.asarray(wrench.shear, float).copy()
         cap = wrench.friction * fn
         mag = float(np.linalg.norm(shear))
-        slipping = bool(fn > 0 and mag >= 0.98 * cap)
+        slipping = bool(fn > 0 and mag >= SLIP_FRACTION * cap)
         if mag > cap:
             shear *= cap / mag
         if not foot.any():

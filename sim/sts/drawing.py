@@ -67,7 +67,7 @@ class FrameDrawer:
         self, dots_px: np.ndarray, radius_px: np.ndarray, scene: np.ndarray | None = None
     ) -> np.ndarray:
         """LEDs on: lit membrane, bright dots; ``scene`` (H, W, 3) uint8 shows faintly."""
-        base = self.tactile_base
+        base: np.ndarray = self.tactile_base
         alpha = self.config.tactile_scene_alpha
         if scene is not None and alpha > 0:
             base = cv2.scaleAdd(scene.astype(np.float32), alpha, base)

@@ -32,18 +32,19 @@ class StsSimulator:
     """One simulated STS finger in ``model``.
 
     model: a model holding the STS (camera, tool site, membrane geom, pad joints).
-    renderer: the process's ``mujoco.Renderer`` of size (config.height, config.width).
+    renderer: the process's ``mujoco.Renderer`` of size (config.height, config.width),
+        or None: tactile frames only (without the faint scene), visual mode refused.
     config: sensor settings (defaults: the twin's 212 x 120 sensor).
     """
 
     def __init__(
         self,
         model: mujoco.MjModel,
-        renderer: mujoco.Renderer,
+        renderer: mujoco.Renderer | None,
         config: StsSimConfig | None = None,
     ):
         self.config = c = config or StsSimConfig()
-        if (renderer.height, renderer.width) != (c.height, c.width):
+        if renderer is not None and (renderer.height, renderer.width) != (c.height, c.width):
             raise ConfigError(
                 f"renderer is {renderer.width}x{renderer.height} but the STS config wants "
                 f"{c.width}x{c.height}; make mujoco.Renderer(model, {c.height}, {c.width})"
@@ -63,7 +64,7 @@ class StsSimulator:
             )
         self.deformation_model = DeformationModel(model, self.geometry, c, stiffness)
         self.drawer = FrameDrawer(c)
-        self.view = SceneView(model, renderer, self.geometry)
+        self.view = None if renderer is None else SceneView(model, renderer, self.geometry)
         self._requested: collections.deque[str] = collections.deque(
             maxlen=c.mode_latency_frames + 1
         )
@@ -108,9 +109,15 @@ class StsSimulator:
         wrench, deform = self.deform(data)
         c = self.config
         if shown == "tactile":
-            scene = self.view.render(data) if c.tactile_scene_alpha > 0 else None
+            use_scene = self.view is not None and c.tactile_scene_alpha > 0
+            scene = self.view.render(data) if use_scene else None  # type: ignore[union-attr]
             img = self.drawer.tactile(deform.dots_px, deform.dots_radius_px, scene)
         else:
+            if self.view is None:
+                raise ConfigError(
+                    "this STS simulator has no renderer, so it draws tactile frames only; "
+                    "give it the process's mujoco.Renderer for visual mode"
+                )
             scene = self.view.render(data)
             img = self.drawer.visual(scene, deform.dots_px, deform.dots_radius_px)
         self._last = {"mode": shown, "requested_mode": mode, "wrench": wrench, "deform": deform}
