@@ -78,6 +78,13 @@ class DoorModel:
         self._dofs = np.array(list(self.dof_adr.values()))
         self._qadr = np.array(list(self.qpos_adr.values()))
 
+    def lock(self, door: str, locked: bool) -> None:
+        """Hold ``door`` shut (an equality constraint), e.g. to calibrate against its handle."""
+        eq = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_EQUALITY, f"lock_{door}")
+        self.data.eq_active[eq] = 1 if locked else 0
+        if locked:
+            self.set_angle(door, 0.0)
+
     def angle(self, door: str) -> float:
         return float(self.data.qpos[self.qpos_adr[door]])
 

@@ -68,6 +68,86 @@ class DemoResult:
     outcome: Outcome | None = None
 
 
+class VirtualHuman:
+    """The hand's plan for one demonstration, one 10 Hz step at a time.
+
+    ``start`` once after the twin is reset; then each step ``target`` gives the tool pose
+    the hand pulls toward (feed it to :meth:`Twin.set_hand_target`) and ``phase`` says
+    what it is doing (reach, press, move, release)."""
+
+    def __init__(self, config: DemoConfig = DemoConfig()) -> None:
+        self.config = config
+
+    def start(self, twin: Twin, task: str, seed: int) -> None:
+        self.spec = get_task(task)
+        rng = np.random.default_rng(10_000 + seed)
+        c = self.config
+        s = c.skill_noise
+        self.depth = c.press_force * (1 + s * rng.uniform(-0.15, 0.15)) / twin.config.hand_stiffness
+        self.door_speed = c.door_speed * (1 + s * rng.uniform(-0.25, 0.25))
+        self.wobble = s * rng.uniform(-0.006, 0.006, size=3)  # a consistent aiming error, m
+        self.twist = s * rng.uniform(-0.05, 0.05)  # rad about the tool z
+        self.target_pos = twin.tool_pose()[0]
+        self.phase = "reach"
+        self.schedule = twin.doors.angle(self.spec.door)
+        self.pressed_steps = 0
+        self.release_from = self.target_pos.copy()
+
+    def _quat(self, normal: np.ndarray) -> np.ndarray:
+        return quat_mul(
+            tool_quat_for_press(normal), rotvec_to_quat(np.array([0.0, 0.0, self.twist]))
+        )
+
+    def target(self, twin: Twin) -> tuple[np.ndarray, np.ndarray]:
+        """The hand's target tool pose (pos (3,) m, quat (4,) wxyz, world) for this step."""
+        c, spec = self.config, self.spec
+        theta = twin.doors.angle(spec.door)
+        point, normal = twin.doors.contact_point(spec.door)
+        quat = self._quat(normal)
+        if self.phase == "reach":
+            goal = point - (c.approach_gap + 0.01) * normal + self.wobble
+            step = goal - self.target_pos
+            dist = float(np.linalg.norm(step))
+            self.target_pos = self.target_pos + step * min(
+                1.0, c.reach_speed * 0.1 / max(dist, 1e-9)
+            )
+            if dist < 0.002:
+                self.phase = "press"
+        elif self.phase == "press":
+            self.pressed_steps += 1
+            frac = min(1.0, self.pressed_steps / 6)
+            self.target_pos = (
+                point
+                + (-c.approach_gap * (1 - frac) + self.depth * frac) * normal
+                + self.wobble * (1 - frac)
+            )
+            if self.pressed_steps >= 8:
+                self.phase = "move"
+        elif self.phase == "move":
+            direction = 1.0 if spec.goal == "open" else -1.0
+            goal_angle = c.open_target if spec.goal == "open" else 0.0
+            self.schedule += direction * self.door_speed * 0.1
+            self.schedule = (
+                min(self.schedule, goal_angle) if direction > 0 else max(self.schedule, goal_angle)
+            )
+            ahead = float(np.clip(self.schedule - theta, -c.lead, c.lead))
+            p_ahead, n_ahead = twin.doors.contact_point(spec.door, theta + ahead)
+            self.target_pos = p_ahead + self.depth * n_ahead
+            quat = self._quat(n_ahead)
+            done_open = spec.goal == "open" and theta >= c.open_target - 0.02
+            done_close = (
+                spec.goal == "close"
+                and theta <= CLOSED_ANGLE
+                and abs(twin.doors.speed(spec.door)) < 0.05
+            )
+            if done_open or done_close:
+                self.phase = "release"
+                self.release_from = self.target_pos.copy()
+        else:  # release: back off along the press direction
+            self.target_pos = self.release_from - c.retreat * normal
+        return self.target_pos.copy(), quat
+
+
 class ScriptedDemonstrator:
     """Drives a :class:`Twin` in freedrive through one demonstration of a task."""
 
@@ -89,82 +169,24 @@ class ScriptedDemonstrator:
         twin = self.twin
         if reset:
             twin.reset(task, seed)
-        rng = np.random.default_rng(10_000 + seed)
-        c = self.config
-        s = c.skill_noise
-        press = c.press_force * (1 + s * rng.uniform(-0.15, 0.15))
-        door_speed = c.door_speed * (1 + s * rng.uniform(-0.25, 0.25))
-        depth = press / twin.config.hand_stiffness
-        wobble = s * rng.uniform(-0.006, 0.006, size=3)  # a consistent aiming error, m
-        twist = s * rng.uniform(-0.05, 0.05)  # rad about the tool z
+        human = VirtualHuman(self.config)
+        human.start(twin, task, seed)
         twin.set_freedrive(True)
         result = DemoResult(task, seed, twin.q())
-        target_pos = twin.tool_pose()[0]
-        phase = "reach"
-        schedule = twin.doors.angle(spec.door)
-        pressed_steps = 0
-        release_from = target_pos.copy()
         history: list[dict] = []
         outcome = Outcome(False, False, "")
         for i in range(MAX_STEPS):
-            theta = twin.doors.angle(spec.door)
-            point, normal = twin.doors.contact_point(spec.door)
-            quat = quat_mul(
-                tool_quat_for_press(normal), rotvec_to_quat(np.array([0.0, 0.0, twist]))
-            )
-            if phase == "reach":
-                goal = point - (c.approach_gap + 0.01) * normal + wobble
-                step = goal - target_pos
-                dist = float(np.linalg.norm(step))
-                target_pos = target_pos + step * min(1.0, c.reach_speed * 0.1 / max(dist, 1e-9))
-                target_quat = quat
-                if dist < 0.002:
-                    phase = "press"
-            elif phase == "press":
-                pressed_steps += 1
-                frac = min(1.0, pressed_steps / 6)
-                target_pos = (
-                    point
-                    + (-c.approach_gap * (1 - frac) + depth * frac) * normal
-                    + wobble * (1 - frac)
-                )
-                target_quat = quat
-                if pressed_steps >= 8:
-                    phase = "move"
-            elif phase == "move":
-                direction = 1.0 if spec.goal == "open" else -1.0
-                schedule += direction * door_speed * 0.1
-                goal_angle = c.open_target if spec.goal == "open" else 0.0
-                schedule = min(schedule, goal_angle) if direction > 0 else max(schedule, goal_angle)
-                ahead = float(np.clip(schedule - theta, -c.lead, c.lead))
-                p_ahead, n_ahead = twin.doors.contact_point(spec.door, theta + ahead)
-                target_pos = p_ahead + depth * n_ahead
-                target_quat = quat_mul(
-                    tool_quat_for_press(n_ahead), rotvec_to_quat(np.array([0.0, 0.0, twist]))
-                )
-                done_open = spec.goal == "open" and theta >= c.open_target - 0.02
-                done_close = (
-                    spec.goal == "close"
-                    and theta <= CLOSED_ANGLE
-                    and abs(twin.doors.speed(spec.door)) < 0.05
-                )
-                if done_open or done_close:
-                    phase = "release"
-                    release_from = target_pos.copy()
-            else:  # release: back off along the press direction
-                target_pos = release_from - c.retreat * normal
-                target_quat = quat
-            twin.set_hand_target(target_pos, target_quat)
+            twin.set_hand_target(*human.target(twin))
             twin.step_control()
             truth = twin.ground_truth()
             history.append({**truth, "contact": truth["handle_contact"]})
             pos, tq = twin.tool_pose()
-            step_rec = DemoStep(i, phase, twin.q(), pos, tq, truth)
+            step_rec = DemoStep(i, human.phase, twin.q(), pos, tq, truth)
             result.steps.append(step_rec)
             if on_step is not None:
                 on_step(step_rec)
             outcome = judge(spec, history, final=i == MAX_STEPS - 1)
-            if outcome.done and (phase == "release" or not outcome.success):
+            if outcome.done and (human.phase == "release" or not outcome.success):
                 break
         twin.set_hand_target(None)
         twin.set_freedrive(False)

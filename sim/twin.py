@@ -24,7 +24,7 @@ from sim.cabinet import DOORS, DoorModel, HingeSpring
 from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
 from sim.errors import ActionError, IKError
 from sim.ik import solve_ik
-from sim.tasks import TaskSpec, get_task, nominal_start, randomise_start
+from sim.tasks import TaskSpec, get_task, nominal_start, randomise_start, tool_quat_for_press
 from sim.transforms import compose_tool_delta, mat_to_quat, quat_error_local, quat_normalize
 
 log = logging.getLogger(__name__)
@@ -92,6 +92,8 @@ class Twin:
         spec = get_task(task)
         mujoco.mj_resetData(self.model, self.data)
         for key in DOORS:
+            self.doors.lock(key, False)
+        for key in DOORS:
             self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
         self.data.qpos[:7] = Q_SEED
         mujoco.mj_forward(self.model, self.data)
@@ -122,6 +124,20 @@ class Twin:
                 raise IKError(f"nominal start pose of {spec.name} is not reachable")
             self._nominal_cache[spec.name] = best
         return self._nominal_cache[spec.name]
+
+    def reset_calibration(self, seed: int, gap: tuple[float, float] = (0.001, 0.003)) -> None:
+        """Calibration start: the glass-knob door locked shut and the membrane facing the
+        knob ``gap`` m (uniform, seeded) away from touching it, stiff."""
+        rng = np.random.default_rng(seed)
+        self.reset("GlassKnobOpen", seed)
+        self.doors.lock("knob", True)
+        mujoco.mj_forward(self.model, self.data)
+        point, press = self.doors.contact_point("knob")
+        pos = point - rng.uniform(*gap) * press
+        quat = tool_quat_for_press(press)
+        q = solve_ik(self.model, pos, quat, self.q())
+        self._reset_state(q)
+        self.doors.lock("knob", True)
 
     def nominal_start_pose(self, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
         contact, press = self.doors.contact_point(spec.door)

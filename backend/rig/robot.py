@@ -100,6 +100,12 @@ class RobotBackend(ABC):
     def state(self, images: bool = False) -> RobotState:
         """The latest state without advancing."""
 
+    def reset_calibration(self, seed: int) -> None:
+        """Put the membrane just short of the fixed calibration object (the glass knob),
+        stiff. The twin locks the knob's door; on hardware the operator fixes the object
+        and a stored calibration start pose is needed."""
+        raise NotSupportedError(f"{type(self).__name__} has no calibration start pose configured")
+
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """Twin only: a simulated hand pulling the wrist (teach on the twin)."""
         raise NotSupportedError(f"{type(self).__name__} has no simulated hand; move the real arm by hand")

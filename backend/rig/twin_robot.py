@@ -43,6 +43,9 @@ class TwinRobot(RobotBackend):
     def reset_task(self, task: str, seed: int) -> None:
         self._tw().reset(task, seed)
 
+    def reset_calibration(self, seed: int) -> None:
+        self._tw().reset_calibration(seed)
+
     def move_to_joints(self, q: np.ndarray, task: str | None = None) -> None:
         self._tw().reset_to_joints(q, task=task)
 

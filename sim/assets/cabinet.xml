@@ -56,4 +56,10 @@
       </body>
     </body>
   </worldbody>
+
+  <!-- locks that hold a door shut, switched on for calibration against the knob -->
+  <equality>
+    <joint name="lock_flat" joint1="hinge_flat" polycoef="0 0 0 0 0" active="false"/>
+    <joint name="lock_knob" joint1="hinge_knob" polycoef="0 0 0 0 0" active="false"/>
+  </equality>
 </mujoco>
