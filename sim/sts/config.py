@@ -60,7 +60,7 @@ class StsSimConfig:
     shear_stiffness: float | None = None
     twist_stiffness: float | None = None
     falloff_m: float = 0.004
-    dilation: float = 0.3
+    dilation: float = 0.15
     smoothing_m: float = 0.0008
     default_radius_m: float = 0.02
     force_source: ForceSource = "contact"
