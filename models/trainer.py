@@ -2,7 +2,8 @@
 
 One :class:`Trainer` trains one policy on one cached :class:`~models.dataset.SampleDataset`
 with one profile and seed. ``run`` calls ``progress`` after its first step, every
-``log_every`` steps and at the end, checks ``should_stop`` every step (then saves and raises TrainingCancelled), writes the
+``log_every`` steps and at the end, checks ``should_stop`` before, and within, every step (then undoes the half-done step,
+saves and raises TrainingCancelled), writes the
 checkpoint every ``checkpoint_every`` steps and at the end, and resumes from an existing
 checkpoint when asked.
 """
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -143,19 +144,26 @@ class Trainer:
         load_s = total_s = 0.0
         done = 0
         loss_value = float("nan")
+        stop = should_stop or (lambda: False)
         while self.step < p.steps:
-            if should_stop is not None and should_stop():
+            if stop():
                 self.save()
                 raise TrainingCancelled(f"cancelled at step {self.step} of {p.steps}")
             t0 = time.perf_counter()
+            rng_state = self.rng.bit_generator.state
+            buffers = {k: b.clone() for k, b in self.net.named_buffers()}  # BN stats: small
             index = torch.from_numpy(self.rng.integers(0, n, size=p.batch_size))
             obs, target = self.dataset.batch(index)
             t1 = time.perf_counter()
             lr = p.lr_at(self.step)
             set_lr(self.optimizer, lr)
             loss = loss_fn(self.net(obs), target)
+            if stop():  # a big step on a CPU takes seconds: also stop between its phases
+                self._abandon_step(buffers, rng_state)
             self.optimizer.zero_grad(set_to_none=True)
             loss.backward()
+            if stop():
+                self._abandon_step(buffers, rng_state)
             nn.utils.clip_grad_norm_(self.net.parameters(), p.grad_clip)
             self.optimizer.step()
             self.step += 1
@@ -184,6 +192,16 @@ class Trainer:
             loader_share=stats.loader_share,
             weights_source=self.net.weights_source,
         )
+
+    def _abandon_step(self, buffers: dict[str, torch.Tensor], rng_state: Mapping[str, Any]) -> None:
+        """Undo a half-done step (BN statistics, batch sampling), save, raise TrainingCancelled."""
+        with torch.no_grad():
+            for name, buf in self.net.named_buffers():
+                buf.copy_(buffers[name])
+        self.rng.bit_generator.state = rng_state
+        self.optimizer.zero_grad(set_to_none=True)
+        self.save()
+        raise TrainingCancelled(f"cancelled at step {self.step} of {self.profile.steps}")
 
     def _report(self, loss: float, lr: float, done: int, load_s: float, total_s: float) -> Progress:
         return Progress(

@@ -84,15 +84,16 @@ def test_corrupt_or_foreign_checkpoint_gives_a_clear_error(tiny_profile, tiny_da
 def test_resume_continues_from_the_saved_step(tiny_profile, tiny_data, tmp_path):
     straight = Trainer(tiny_data, tiny_profile, seed=1, checkpoint_path=tmp_path / "a.pt").run()
 
-    stop_at = {"n": 0}
-
-    def cancel_after_7() -> bool:
-        stop_at["n"] += 1
-        return stop_at["n"] > 7
-
     first = Trainer(tiny_data, tiny_profile, seed=1, checkpoint_path=tmp_path / "b.pt")
-    with pytest.raises(TrainingCancelled):
-        first.run(should_stop=cancel_after_7)
+    checks_at_7 = []
+
+    def cancel_inside_step_8() -> bool:  # True at the check after step 8's forward pass
+        if first.step == 7:
+            checks_at_7.append(1)
+        return len(checks_at_7) >= 2
+
+    with pytest.raises(TrainingCancelled, match="at step 7"):
+        first.run(should_stop=cancel_inside_step_8)
     assert load_checkpoint(tmp_path / "b.pt").step == 7
 
     second = Trainer(tiny_data, tiny_profile, seed=1, checkpoint_path=tmp_path / "b.pt")
