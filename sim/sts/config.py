@@ -36,7 +36,9 @@ class StsSimConfig:
     membrane geom) or "pad" (the pad joints' spring forces).
     Image: LED-lit ``background`` with ``vignette`` (0-1 darkening at the corners),
     LED ring ``ring_colour`` of width ``ring_px``, ``dot_colour``; in tactile mode
-    the scene shows with weight ``tactile_scene_alpha`` (0 skips the GL render); in
+    the scene shows with weight ``tactile_scene_alpha`` (0 skips the GL render) and the
+    imprint brightens the lit gel by up to ``contact_shading`` (a fraction, reached
+    smoothly over ``shading_depth_m`` of indentation); in
     visual mode the membrane adds ``visual_tint`` with weight ``visual_tint_alpha``
     and the dots show with weight ``visual_dot_alpha``; Gaussian ``noise`` (grey
     levels, std) and ``blur_sigma_px`` (0 = none).
@@ -70,6 +72,8 @@ class StsSimConfig:
     ring_px: float = 3.0
     dot_colour: tuple[float, float, float] = (150.0, 235.0, 240.0)
     tactile_scene_alpha: float = 0.06
+    contact_shading: float = 0.25
+    shading_depth_m: float = 0.001
     visual_tint: tuple[float, float, float] = (200.0, 215.0, 235.0)
     visual_tint_alpha: float = 0.08
     visual_dot_alpha: float = 0.02
@@ -99,7 +103,13 @@ class StsSimConfig:
             )
         if self.ray_cols < 2 or self.ray_rows < 2:
             raise ConfigError(f"need >= 2 x 2 rays, got {self.ray_cols} x {self.ray_rows}")
-        for name in ("ray_range_m", "foundation_modulus", "falloff_m", "default_radius_m"):
+        for name in (
+            "ray_range_m",
+            "foundation_modulus",
+            "falloff_m",
+            "default_radius_m",
+            "shading_depth_m",
+        ):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("shear_stiffness", "twist_stiffness"):
@@ -109,7 +119,13 @@ class StsSimConfig:
         for name in ("dilation", "smoothing_m", "noise", "blur_sigma_px", "ring_px"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
-        for name in ("vignette", "tactile_scene_alpha", "visual_tint_alpha", "visual_dot_alpha"):
+        for name in (
+            "vignette",
+            "tactile_scene_alpha",
+            "visual_tint_alpha",
+            "visual_dot_alpha",
+            "contact_shading",
+        ):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1], got {getattr(self, name)}")
         if self.force_source not in ("contact", "pad"):

@@ -64,11 +64,21 @@ class FrameDrawer:
         return out
 
     def tactile(
-        self, dots_px: np.ndarray, radius_px: np.ndarray, scene: np.ndarray | None = None
+        self,
+        dots_px: np.ndarray,
+        radius_px: np.ndarray,
+        scene: np.ndarray | None = None,
+        indentation: np.ndarray | None = None,
     ) -> np.ndarray:
-        """LEDs on: lit membrane, bright dots; ``scene`` (H, W, 3) uint8 shows faintly."""
+        """LEDs on: lit membrane, bright dots; ``scene`` (H, W, 3) uint8 shows faintly;
+        ``indentation`` (rows, cols) m on a grid spanning the image brightens the imprint."""
+        c = self.config
         base: np.ndarray = self.tactile_base
-        alpha = self.config.tactile_scene_alpha
+        if indentation is not None and c.contact_shading > 0 and indentation.max() > 0:
+            w = cv2.resize(indentation.astype(np.float32), (c.width, c.height))
+            gain = 1.0 + c.contact_shading * np.tanh(w * (1.0 / c.shading_depth_m))
+            base = cv2.multiply(base, cv2.merge((gain, gain, gain)))
+        alpha = c.tactile_scene_alpha
         if scene is not None and alpha > 0:
             base = cv2.scaleAdd(scene.astype(np.float32), alpha, base)
         cov = self.coverage(dots_px, radius_px)

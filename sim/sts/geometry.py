@@ -10,6 +10,7 @@ image centre), exactly as MuJoCo's renderer draws it.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -18,6 +19,8 @@ import numpy as np
 
 from sim.sts.config import StsSimConfig
 from studio.configs import ConfigError
+
+log = logging.getLogger(__name__)
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, what: str) -> int:
@@ -132,4 +135,12 @@ class SensorGeometry:
         for g in self.robot_groups(model):
             if 0 <= g < 6:
                 mask[g] = 0
+        robot = model.body_rootid[model.geom_bodyid] == self.robot_root_id
+        hidden = ~robot & (mask[np.clip(model.geom_group, 0, 5)] == 0)
+        if hidden.any():
+            log.warning(
+                "%d scene geoms share a geom group with the robot and are invisible to the "
+                "STS rays (contact shape falls back to a round indenter for them)",
+                int(hidden.sum()),
+            )
         return mask

@@ -111,7 +111,9 @@ class StsSimulator:
         if shown == "tactile":
             use_scene = self.view is not None and c.tactile_scene_alpha > 0
             scene = self.view.render(data) if use_scene else None  # type: ignore[union-attr]
-            img = self.drawer.tactile(deform.dots_px, deform.dots_radius_px, scene)
+            img = self.drawer.tactile(
+                deform.dots_px, deform.dots_radius_px, scene, deform.indentation
+            )
         else:
             if self.view is None:
                 raise ConfigError(
