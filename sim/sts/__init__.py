@@ -7,8 +7,9 @@
 - :mod:`sim.sts.drawing`: tactile and visual frames in NumPy/OpenCV;
 - :mod:`sim.sts.scene_view`: the sensor camera's MuJoCo render, membrane hidden;
 - :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``;
-- :mod:`sim.sts.rig` and :mod:`sim.sts.bench`: a fixed calibration object in front of
-  the twin's finger, and ``sts-studio bench sensor``.
+- :mod:`sim.sts.rig`: the twin's arm (impedance control) in front of a fixed sphere or
+  plate; :mod:`sim.sts.sweeps`: scripted press / shear / twist sweeps;
+  :mod:`sim.sts.bench`: ``sts-studio bench sensor``.
 
 ``StsSimulator`` and ``StsSimConfig`` are imported lazily so that loading the command
 table (``sim.sts.commands``) stays fast.

@@ -49,7 +49,7 @@ def test_mode_change_one_frame_late_with_latency_setting(make_sensor):
     s, d = p.sensor, p.rig.data
     assert looks_tactile(s.render(d, "tactile"))
     assert looks_tactile(s.render(d, "visual"))  # the LED link is a frame late
-    assert s.ground_truth() | {} and s.ground_truth()["mode"] == "tactile"
+    assert s.ground_truth()["mode"] == "tactile"
     assert s.ground_truth()["requested_mode"] == "visual"
     assert not looks_tactile(s.render(d, "visual"))
     assert not looks_tactile(s.render(d, "tactile"))  # still dark this frame

@@ -36,6 +36,7 @@ def test_camera_sees_the_membrane_with_the_model_intrinsics(sphere_rig):
     on_membrane = geo.unproject_to_membrane(px)
     assert np.allclose(on_membrane[:, 2], 0.0)
     back, depth = geo.project(on_membrane)
+    assert np.allclose(depth, geo.standoff_m)
     assert np.allclose(back, px)
     # image x = tool +x, image rows down = tool +y
     assert on_membrane[2, 0] > 0 and on_membrane[2, 1] > 0
