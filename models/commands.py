@@ -12,6 +12,12 @@ COMMANDS = [
         help="train behaviour-cloning policies on a store dataset (one per seed) and register them",
     ),
     Command(
+        name="eval",
+        config="models.cli_eval:EvalConfig",
+        run="models.cli_eval:run",
+        help="roll a trained policy out on the twin (each rollout stored as an episode)",
+    ),
+    Command(
         name="bench train",
         config="models.bench:BenchTrainConfig",
         run="models.bench:run",

@@ -76,11 +76,11 @@ def previous_poses(rel: np.ndarray, t: int) -> np.ndarray:
 class PoseHistory:
     """Running relative pose and pose history during a rollout (one per episode)."""
 
-    def __init__(self, start_pose: Sequence[float]) -> None:
+    def __init__(self, start_pose: Sequence[float] | np.ndarray) -> None:
         self.start = np.asarray(start_pose, dtype=np.float64)
         self.history: list[np.ndarray] = []
 
-    def observe(self, pose: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    def observe(self, pose: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Add the (7,) world pose of this step; return (rel_pose (7,), prev_rel_poses (5, 7))."""
         rel = relative_pose(self.start, np.asarray(pose))
         self.history.append(rel)

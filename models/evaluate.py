@@ -1,0 +1,196 @@
+"""Evaluate a policy on the twin: rollouts at 10 Hz, each stored as a ``rollout`` episode.
+
+For each test seed: reset the task at that seed (STS starting in visual mode, or in the
+policy's fixed mode when it has no mode output), then until the task's automatic check ends
+the episode (success, slam, slip) or 12 s pass: observe (wrist and STS images, relative
+pose and the 5 previous ones), act, step. Each step is recorded with the observation it
+was taken on and the 7-value action chosen; the episode ends ``success`` or ``failure`` with
+the twin's reason. A non-finite action aborts the episode (kept for review) and counts as a
+failure.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from backend import store as st
+from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
+from models.policy import Policy
+from models.poses import PoseHistory
+from sim.env import StsEnv
+from sim.errors import ActionError
+
+log = logging.getLogger(__name__)
+CONTROL_DT_S = 0.1
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """One evaluation episode: its seed, verdict, length and store id (None if not stored)."""
+
+    seed: int
+    success: bool
+    reason: str
+    steps: int
+    episode_id: int | None
+
+
+@dataclass(frozen=True)
+class EvalSummary:
+    task: str
+    rollouts: list[RolloutResult]
+
+    @property
+    def success_rate(self) -> float:
+        return sum(r.success for r in self.rollouts) / max(len(self.rollouts), 1)
+
+
+def _initial_mode(policy: Policy) -> str:
+    if policy.spec.has_mode or policy.spec.fixed_mode is None:
+        return "visual"
+    return "tactile" if policy.spec.fixed_mode > 0 else "visual"
+
+
+def _pose(pos: np.ndarray, quat: np.ndarray) -> list[float]:
+    return [float(x) for x in np.concatenate([pos, quat])]
+
+
+def rollout(
+    env: StsEnv,
+    policy: Policy,
+    seed: int,
+    store: st.Store | None = None,
+    policy_id: int | None = None,
+    max_steps: int | None = None,
+) -> RolloutResult:
+    """Run one episode; record it in ``store`` when given. ``max_steps`` cuts it short
+    (outcome ``unknown``; for quick checks, not for success rates)."""
+    mode = _initial_mode(policy)
+    obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
+    start = np.concatenate([obs["tool_pos"], obs["tool_quat"]])
+    history = PoseHistory(start)
+    episode_id: int | None = None
+    if store is not None:
+        episode_id = st.begin_episode(
+            store,
+            kind="rollout",
+            task=env.spec.name,
+            start_tool_pose=list(start),
+            start_joints=[float(q) for q in env.twin.q()],
+            seed=int(seed),
+            policy_id=policy_id,
+            settings={
+                "observations": list(policy.spec.observations),
+                "mode_output": policy.spec.has_mode,
+                "profile": policy.metadata.get("profile"),
+            },
+        ).id
+    limit = max_steps if max_steps is not None else 10**9
+    steps = 0
+    try:
+        while True:
+            rel, prev = history.observe(np.concatenate([obs["tool_pos"], obs["tool_quat"]]))
+            inputs = {
+                WRIST_RGB: obs.get("wrist_rgb"),
+                STS_RGB: obs.get("sts_rgb"),
+                REL_POSE: rel,
+                PREV_REL_POSES: prev,
+            }
+            action = policy.act(inputs)
+            if store is not None and episode_id is not None:
+                _record(store, episode_id, env, obs, action, steps)
+            obs, _r, terminated, truncated, info = env.step(action)
+            steps += 1
+            if terminated or truncated:
+                outcome = info["outcome"]
+                break
+            if steps >= limit:
+                outcome = None
+                break
+    except ActionError as exc:
+        log.warning("seed %d: policy action refused (%s); episode aborted", seed, exc)
+        if store is not None and episode_id is not None:
+            st.abort_episode(store, episode_id=episode_id, reason=f"action refused: {exc}")
+        return RolloutResult(seed, False, f"action refused: {exc}", steps, episode_id)
+    except BaseException:
+        if store is not None and episode_id is not None:
+            st.abort_episode(store, episode_id=episode_id, reason="evaluation interrupted")
+        raise
+    if outcome is None:
+        reason = f"stopped after {steps} steps (evaluation step limit)"
+        success = False
+        verdict = "unknown"
+    else:
+        success, reason = bool(outcome.success), outcome.reason
+        verdict = "success" if success else "failure"
+    if store is not None and episode_id is not None:
+        st.finish_episode(
+            store,
+            episode_id=episode_id,
+            outcome=verdict,
+            failure_reason=reason if verdict == "failure" else None,
+            notes="" if verdict == "failure" else reason,
+        )
+    return RolloutResult(seed, success, reason, steps, episode_id)
+
+
+def _record(
+    store: st.Store, episode_id: int, env: StsEnv, obs: dict, action: np.ndarray, index: int
+) -> None:
+    desired = env.twin.desired_pose()
+    images = {}
+    if "wrist_rgb" in obs:
+        images["wrist"] = obs["wrist_rgb"]
+    if "sts_rgb" in obs:
+        images["sts"] = obs["sts_rgb"]
+    truth = env.twin.ground_truth()
+    st.append_step(
+        store,
+        episode_id=episode_id,
+        t=index * CONTROL_DT_S,
+        measured_pose=_pose(obs["tool_pos"], obs["tool_quat"]),
+        desired_pose=_pose(*desired),
+        action=[float(a) for a in action],
+        joints=[float(q) for q in env.twin.q()],
+        sts_mode=obs["sts_mode"],
+        ground_truth={k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in truth.items()},
+        images=images,
+    )
+
+
+def evaluate(
+    policy: Policy,
+    task: str,
+    seeds: Sequence[int],
+    store: st.Store | None = None,
+    policy_id: int | None = None,
+    max_steps: int | None = None,
+    env: StsEnv | None = None,
+    on_rollout: Callable[[RolloutResult], None] | None = None,
+) -> EvalSummary:
+    """Roll ``policy`` out once per seed on ``task`` (one twin, this thread only)."""
+    own = env is None
+    env = env if env is not None else StsEnv(task)
+    results = []
+    try:
+        for seed in seeds:
+            r = rollout(env, policy, seed, store, policy_id, max_steps)
+            log.info(
+                "%s seed %d: %s (%s, %d steps)",
+                task,
+                seed,
+                "success" if r.success else "failure",
+                r.reason,
+                r.steps,
+            )
+            results.append(r)
+            if on_rollout is not None:
+                on_rollout(r)
+    finally:
+        if own:
+            env.close()
+    return EvalSummary(task, results)

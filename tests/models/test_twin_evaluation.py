@@ -1,0 +1,74 @@
+"""Evaluating a trained policy on the twin: rollouts stored as episodes with verdicts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from models_store_helpers import make_dataset, record_episodes
+
+from backend import store as st
+from backend.store import models
+from models.evaluate import evaluate
+from models.policy import Policy
+from models.synthetic import make_episodes
+from studio.cli import main
+
+
+@pytest.fixture
+def trained(tmp_path):
+    """A data folder with a (barely) trained cpu-small policy on all observations."""
+    d = tmp_path / "data"
+    with st.Store.open_in(d, wrist_format="png") as s:
+        make_dataset(s, "demos", record_episodes(s, make_episodes(2, 5, width=212, height=120)))
+    assert main(["train", "demos", "--steps", "2", "--data", str(d)]) == 0
+    with st.Store.open_in(d) as s:
+        (model,) = models.list_models(s)
+    return d, model
+
+
+def test_eval_cli_stores_each_rollout_with_the_policy(trained, capsys):
+    d, model = trained
+    args = [
+        "eval",
+        str(model.id),
+        "--task",
+        "GlassKnobOpen",
+        "--episodes",
+        "2",
+        "--max-steps",
+        "3",
+        "--data",
+        str(d),
+    ]
+    assert main(args) == 0
+    assert "success rate 0%" in capsys.readouterr().out
+    with st.Store.open_in(d) as s:
+        page = st.list_episodes(s, kind="rollout", order="oldest")
+        assert page.total == 2
+        assert [e.seed for e in page.items] == [1000, 1001]
+        for ep in page.items:
+            assert ep.policy_id == model.id and ep.status == "complete" and ep.step_count == 3
+            steps = st.get_steps(s, episode_id=ep.id, images=True)
+            assert all(len(step.action) == 7 and np.all(np.isfinite(step.action)) for step in steps)
+            assert steps[0].images["sts"].shape == (120, 212, 3)
+            assert steps[0].sts_mode == "visual"  # a mode-switching policy starts visual
+
+
+def test_full_rollout_gets_the_twins_verdict(trained):
+    d, model = trained
+    policy = Policy.from_checkpoint(model.checkpoint_path)
+    with st.Store.open_in(d) as s:
+        summary = evaluate(policy, "FlatHandleClose", [7], store=s, policy_id=model.id)
+        (r,) = summary.rollouts
+        ep = st.get_episode(s, episode_id=r.episode_id)
+    assert ep.outcome == ("success" if r.success else "failure") and r.steps <= 120
+    if not r.success:
+        assert ep.failure_reason == r.reason and r.reason
+
+
+def test_unknown_model_exits_2_listing_known_ids(trained, capsys):
+    d, model = trained
+    with pytest.raises(SystemExit) as info:
+        main(["eval", "999", "--data", str(d)])
+    assert info.value.code == 2
+    assert f"known model ids: [{model.id}]" in capsys.readouterr().err
