@@ -29,5 +29,13 @@ class ProfileError(ModelsError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
-class TrainingCancelled(ModelsError):
-    """Training stopped early because cancellation was requested."""
+class Cancelled(ModelsError):
+    """Work stopped early because cancellation was requested."""
+
+
+class TrainingCancelled(Cancelled):
+    """Training stopped early (a resumable checkpoint was saved)."""
+
+
+class EvaluationCancelled(Cancelled):
+    """An evaluation stopped early (the rollout in progress was aborted, kept for review)."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backend import store as st
+from models.errors import EvaluationCancelled
 from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
 from models.poses import PoseHistory
@@ -66,9 +67,11 @@ def rollout(
     store: st.Store | None = None,
     policy_id: int | None = None,
     max_steps: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> RolloutResult:
     """Run one episode; record it in ``store`` when given. ``max_steps`` cuts it short
-    (outcome ``unknown``; for quick checks, not for success rates)."""
+    (outcome ``unknown``; for quick checks, not for success rates). ``should_stop`` is
+    checked every step: the episode is then aborted and EvaluationCancelled raised."""
     mode = _initial_mode(policy)
     obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
     start = np.concatenate([obs["tool_pos"], obs["tool_quat"]])
@@ -93,6 +96,8 @@ def rollout(
     steps = 0
     try:
         while True:
+            if should_stop is not None and should_stop():
+                raise EvaluationCancelled(f"cancelled at step {steps} of seed {seed}")
             rel, prev = history.observe(np.concatenate([obs["tool_pos"], obs["tool_quat"]]))
             inputs = {
                 WRIST_RGB: obs.get("wrist_rgb"),
@@ -116,9 +121,10 @@ def rollout(
         if store is not None and episode_id is not None:
             st.abort_episode(store, episode_id=episode_id, reason=f"action refused: {exc}")
         return RolloutResult(seed, False, f"action refused: {exc}", steps, episode_id)
-    except BaseException:
+    except BaseException as exc:
         if store is not None and episode_id is not None:
-            st.abort_episode(store, episode_id=episode_id, reason="evaluation interrupted")
+            why = "evaluation cancelled" if isinstance(exc, EvaluationCancelled) else "interrupted"
+            st.abort_episode(store, episode_id=episode_id, reason=why)
         raise
     if outcome is None:
         reason = f"stopped after {steps} steps (evaluation step limit)"
@@ -171,6 +177,7 @@ def evaluate(
     max_steps: int | None = None,
     env: StsEnv | None = None,
     on_rollout: Callable[[RolloutResult], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> EvalSummary:
     """Roll ``policy`` out once per seed on ``task`` (one twin, this thread only)."""
     own = env is None
@@ -178,7 +185,7 @@ def evaluate(
     results = []
     try:
         for seed in seeds:
-            r = rollout(env, policy, seed, store, policy_id, max_steps)
+            r = rollout(env, policy, seed, store, policy_id, max_steps, should_stop)
             log.info(
                 "%s seed %d: %s (%s, %d steps)",
                 task,

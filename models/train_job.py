@@ -7,110 +7,46 @@ reports progress (fraction of steps), a message (step, loss, lr) and the loss cu
 ``failed`` (with the reason) or ``cancelled``.
 
 Cancellation: SIGTERM or SIGINT, or the job's ``cancel_requested`` flag (polled every
-``POLL_S``); the loop stops at the next step boundary (one step: < 0.1 s on ``cpu-small``,
-~2.5 s for ``paper`` on a CPU), saves a resumable checkpoint and records ``cancelled``.
+``models.jobrun.POLL_S``); the loop stops at the next phase of the step in flight (forward,
+backward, update: well under a second on ``cpu-small``, a few seconds for ``paper`` on a CPU),
+saves a resumable checkpoint and records ``cancelled``.
 
 Exit codes: 0 succeeded, 1 failed, 2 bad config or unknown job, 3 cancelled.
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
-import os
 import signal
-import sys
-import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from backend import store as st
-from backend.datadir import default_data_dir
 from backend.store import jobs as store_jobs
 from models.errors import ModelsError, TrainingCancelled
+from models.jobrun import (
+    EXIT_CANCELLED,
+    EXIT_CONFIG,
+    EXIT_FAILED,
+    EXIT_OK,
+    CancelWatch,
+    job_main,
+    run_store_job,
+)
 from models.request import RequestError, TrainRequest
 from models.run_training import train_from_store
 from models.trainer import Progress
 
 log = logging.getLogger("models.train_job")
 
-EXIT_OK, EXIT_FAILED, EXIT_CONFIG, EXIT_CANCELLED = 0, 1, 2, 3
-POLL_S = 0.5
 JOB_KIND = "train"  # the kind the studio creates training jobs with (a suggestion)
-
-
-class CancelWatch:
-    """True once a signal arrived or the store's cancel flag is set (polled at most every POLL_S)."""
-
-    def __init__(self, store: st.Store, job_id: int) -> None:
-        self.store = store
-        self.job_id = job_id
-        self.signalled: int | None = None
-        self._last_poll = 0.0
-        self._flag = False
-
-    def on_signal(self, signum: int, _frame: Any) -> None:
-        self.signalled = signum
-
-    def __call__(self) -> bool:
-        if self.signalled is not None or self._flag:
-            return True
-        now = time.monotonic()
-        if now - self._last_poll >= POLL_S:
-            self._last_poll = now
-            self._flag = store_jobs.get_job(self.store, job_id=self.job_id).cancel_requested
-        return self._flag
-
-
-def _log_to_file(data_dir: Path, job: Any, store: st.Store) -> logging.Handler | None:
-    """Log ``models`` at INFO to the job's log file (the runner's, or ``<data>/jobs/job-N.log``).
-
-    Returns the handler to remove afterwards (None when the runner already captures stderr
-    into that file: ``$STS_STUDIO_JOB_STDERR_IS_LOG``).
-    """
-    path = Path(job.log_path) if job.log_path else data_dir / "jobs" / f"job-{job.id}.log"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not job.log_path:
-        store_jobs.update_job(store, job_id=job.id, log_path=str(path))
-    if os.environ.get("STS_STUDIO_JOB_STDERR_IS_LOG"):
-        return None
-    handler = logging.FileHandler(path)
-    handler.setLevel(logging.INFO)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    models_log = logging.getLogger("models")
-    if models_log.getEffectiveLevel() > logging.INFO:
-        models_log.setLevel(logging.INFO)
-    models_log.addHandler(handler)
-    return handler
+__all__ = ["EXIT_CANCELLED", "EXIT_CONFIG", "EXIT_FAILED", "EXIT_OK", "run_job"]
 
 
 def run_job(store: st.Store, data_dir: Path, job_id: int) -> int:
     """Run training job ``job_id`` to its end; return the exit code (see module docstring)."""
-    try:
-        job = store_jobs.get_job(store, job_id=job_id)
-    except st.NotFound:
-        log.error("no job %d in %s", job_id, store.path)
-        return EXIT_CONFIG
-    if job.status == "cancelled":
-        log.warning("job %d was cancelled before it started", job_id)
-        return EXIT_CANCELLED
-    if job.status not in ("queued", "running"):  # the runner may mark it running first
-        log.error("job %d is already %s; only a queued job can be started", job_id, job.status)
-        return EXIT_CONFIG
-    handler = _log_to_file(data_dir, job, store)
-    store_jobs.update_job(
-        store, job_id=job_id, status="running", pid=os.getpid(), message="loading dataset"
-    )
-    watch = CancelWatch(store, job_id)
-    previous = {sig: signal.signal(sig, watch.on_signal) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        return _train(store, data_dir, job, watch)
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-        if handler is not None:
-            logging.getLogger("models").removeHandler(handler)
-            handler.close()
+    return run_store_job(store, data_dir, job_id, _train, "loading dataset")
 
 
 def _train(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
@@ -189,30 +125,8 @@ def _train(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int
     return EXIT_OK
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m models.train_job", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("--job-id", type=int, required=True, help="id of a queued train job")
-    parser.add_argument(
-        "--data", type=Path, default=None, help="data folder (default: $STS_STUDIO_DATA)"
-    )
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=os.environ.get("STS_STUDIO_LOG", "INFO").upper(),
-        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
-        stream=sys.stderr,
-    )
-    data_dir = args.data or default_data_dir()
-    try:
-        store = st.Store.open_in(data_dir)
-    except st.StoreError as exc:
-        log.error("cannot open the store in %s: %s", data_dir, exc)
-        return EXIT_CONFIG
-    try:
-        return run_job(store, data_dir, args.job_id)
-    finally:
-        store.close()
+def main(argv: Sequence[str] | None = None) -> int:
+    return job_main(argv, "python -m models.train_job", _train, "loading dataset")
 
 
 if __name__ == "__main__":

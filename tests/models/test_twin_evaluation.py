@@ -72,3 +72,47 @@ def test_unknown_model_exits_2_listing_known_ids(trained, capsys):
         main(["eval", "999", "--data", str(d)])
     assert info.value.code == 2
     assert f"known model ids: [{model.id}]" in capsys.readouterr().err
+
+
+def test_eval_job_reports_per_episode_and_can_be_cancelled(trained):
+    import threading
+    import time
+
+    from backend.store import jobs
+    from models.eval_job import EXIT_CANCELLED, EXIT_OK, run_job
+
+    d, model = trained
+    with st.Store.open_in(d) as s:
+        job = jobs.create_job(
+            s,
+            kind="evaluate",
+            config={"model_id": model.id, "task": "FlatHandleOpen", "episodes": 2, "max_steps": 2},
+        )
+        assert run_job(s, d, job.id) == EXIT_OK
+        done = jobs.get_job(s, job_id=job.id)
+        assert done.status == "succeeded" and done.progress == 1.0
+        assert [r["seed"] for r in done.result["rollouts"]] == [1000, 1001]
+
+        long = jobs.create_job(
+            s,
+            kind="evaluate",
+            config={"model_id": model.id, "task": "FlatHandleOpen", "episodes": 50},
+        )
+
+        def cancel_after_first_episode() -> None:
+            with st.Store.open_in(d, recover=False) as other:
+                while not jobs.get_job(other, job_id=long.id).message.startswith("episode 1/"):
+                    time.sleep(0.05)
+                jobs.request_cancel(other, job_id=long.id)
+
+        thread = threading.Thread(target=cancel_after_first_episode)
+        thread.start()
+        assert run_job(s, d, long.id) == EXIT_CANCELLED
+        thread.join()
+        assert jobs.get_job(s, job_id=long.id).status == "cancelled"
+        aborted = st.list_episodes(s, kind="rollout", status="aborted").items
+        assert [e.abort_reason for e in aborted] == ["evaluation cancelled"]
+
+        bad = jobs.create_job(s, kind="evaluate", config={"model_id": model.id, "task": "Fly"})
+        run_job(s, d, bad.id)
+        assert "valid tasks: FlatHandleOpen" in jobs.get_job(s, job_id=bad.id).message

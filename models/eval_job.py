@@ -1,0 +1,157 @@
+"""An evaluation job: ``python -m models.eval_job --job-id N [--data DIR]``.
+
+Config (the job's frozen JSON object): ``model_id`` (a registered model), ``task``,
+``episodes`` (default 10), ``test_seed`` (default 1000: episode i uses seed test_seed + i),
+``max_steps`` (optional cut, for checks). Every rollout is stored as a ``rollout`` episode
+with the model as its policy; progress is episodes done / episodes, the message says the
+last verdict, and ``result`` holds the success rate and one row per rollout. Cancellation
+(SIGTERM/SIGINT or the cancel flag) aborts the rollout in progress (kept for review) and
+records ``cancelled``. Exit codes as in :mod:`models.jobrun`.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from backend import store as st
+from backend.store import jobs as store_jobs
+from backend.store import models as store_models
+from models.errors import EvaluationCancelled, ModelsError
+from models.evaluate import RolloutResult, evaluate
+from models.jobrun import (
+    EXIT_CANCELLED,
+    EXIT_CONFIG,
+    EXIT_FAILED,
+    EXIT_OK,
+    CancelWatch,
+    job_main,
+    run_store_job,
+)
+from models.policy import Policy
+from models.request import RequestError
+from sim.tasks import TASKS
+
+log = logging.getLogger("models.eval_job")
+JOB_KIND = "evaluate"  # the kind the studio creates evaluation jobs with (a suggestion)
+
+
+@dataclass(frozen=True)
+class EvalRequest:
+    model_id: int
+    task: str
+    episodes: int = 10
+    test_seed: int = 1000
+    max_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise RequestError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}")
+        for name in ("model_id", "episodes", "test_seed", "max_steps"):
+            value = getattr(self, name)
+            if value is None and name == "max_steps":
+                continue
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise RequestError(f"{name}: {value!r} is not a non-negative integer")
+        if self.episodes < 1 or self.max_steps == 0:
+            raise RequestError("episodes and max_steps must be at least 1")
+
+    @classmethod
+    def from_config(cls, config: Any) -> EvalRequest:
+        known = [f.name for f in fields(cls)]
+        if not isinstance(config, dict):
+            raise RequestError("an evaluation job config is a JSON object")
+        unknown = sorted(set(config) - set(known))
+        missing = [k for k in ("model_id", "task") if k not in config]
+        if unknown or missing:
+            raise RequestError(
+                f"evaluation config: unknown keys {unknown}, missing {missing}; "
+                f"valid keys: {', '.join(known)}"
+            )
+        return cls(**config)
+
+
+def run_job(store: st.Store, data_dir: Path, job_id: int) -> int:
+    """Run evaluation job ``job_id`` to its end; return the exit code."""
+    return run_store_job(store, data_dir, job_id, _evaluate, "loading policy")
+
+
+def _evaluate(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
+    job_id = job.id
+    try:
+        request = EvalRequest.from_config(job.config)
+        model = store_models.get_model(store, model_id=request.model_id)
+        policy = Policy.from_checkpoint(Path(model.checkpoint_path))
+    except (RequestError, st.NotFound, ModelsError) as exc:
+        store_jobs.update_job(store, job_id=job_id, status="failed", message=f"bad config: {exc}")
+        log.error("job %d: %s", job_id, exc)
+        return EXIT_CONFIG
+    rows: list[dict[str, Any]] = []
+
+    def summary() -> dict[str, Any]:
+        wins = sum(r["success"] for r in rows)
+        return {
+            "model_id": model.id,
+            "task": request.task,
+            "rollouts": rows,
+            "success_rate": wins / len(rows) if rows else 0.0,
+        }
+
+    def report(r: RolloutResult) -> None:
+        rows.append(asdict(r))
+        verdict = "success" if r.success else f"failure ({r.reason})"
+        store_jobs.update_job(
+            store,
+            job_id=job_id,
+            progress=len(rows) / request.episodes,
+            message=f"episode {len(rows)}/{request.episodes}: {verdict}",
+            result=summary(),
+        )
+
+    seeds = [request.test_seed + i for i in range(request.episodes)]
+    try:
+        evaluate(
+            policy,
+            request.task,
+            seeds,
+            store,
+            model.id,
+            request.max_steps,
+            on_rollout=report,
+            should_stop=watch,
+        )
+    except EvaluationCancelled as exc:
+        store_jobs.update_job(
+            store, job_id=job_id, status="cancelled", message=str(exc), result=summary()
+        )
+        return EXIT_CANCELLED
+    except Exception as exc:
+        log.exception("job %d failed", job_id)
+        store_jobs.update_job(
+            store,
+            job_id=job_id,
+            status="failed",
+            message=f"{type(exc).__name__}: {exc}",
+            result=summary(),
+        )
+        return EXIT_FAILED
+    s = summary()
+    store_jobs.update_job(
+        store,
+        job_id=job_id,
+        status="succeeded",
+        result=s,
+        message=f"{request.task}: {s['success_rate']:.0%} success over {len(rows)} episodes",
+    )
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return job_main(argv, "python -m models.eval_job", _evaluate, "loading policy")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
