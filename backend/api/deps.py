@@ -1,0 +1,61 @@
+"""Request dependencies as ``Annotated`` aliases: the studio's store, rig, data folder,
+and the calling client's id (header ``X-Client-Id``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import Depends, Header, Request
+
+from backend import store as st
+from backend.api.errors import BadRequest
+from backend.rig.lease import check_client_id
+from backend.rig.rig import Rig, RigNotRunning
+from backend.server import Studio
+
+
+def get_studio(request: Request) -> Studio:
+    return request.app.state.studio
+
+
+def get_store(request: Request) -> st.Store:
+    store = get_studio(request).store
+    if store is None:
+        raise st.StoreClosed("the studio's store is not open")
+    return store
+
+
+def get_rig(request: Request) -> Rig:
+    rig = get_studio(request).rig
+    if rig is None or not rig.running:
+        raise RigNotRunning("the rig is not running")
+    return rig
+
+
+def get_data_dir(request: Request) -> Path:
+    return get_studio(request).data_dir
+
+
+def get_client_id(
+    x_client_id: Annotated[
+        str,
+        Header(
+            min_length=1,
+            max_length=64,
+            description="who is calling (e.g. 'ui-1', 'eval-job-7'); the control lease "
+            "is held by a client id",
+        ),
+    ],
+) -> str:
+    try:
+        return check_client_id(x_client_id)
+    except ValueError as exc:
+        raise BadRequest(str(exc)) from None
+
+
+StudioDep = Annotated[Studio, Depends(get_studio)]
+StoreDep = Annotated[st.Store, Depends(get_store)]
+RigDep = Annotated[Rig, Depends(get_rig)]
+DataDirDep = Annotated[Path, Depends(get_data_dir)]
+ClientDep = Annotated[str, Depends(get_client_id)]

@@ -1,0 +1,70 @@
+"""Domain errors -> HTTP status codes, by exception class (a registry, not if/elif).
+
+Bodies are ``{"detail": "<message>", "error": "<ClassName>"}`` (plus ``holder`` for
+lease refusals); the message says what was wrong and what would be valid. Request
+validation errors keep FastAPI's 422 body (a list of what failed where).
+"""
+
+from __future__ import annotations
+
+import logging
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+
+from backend import store as st
+from backend.rig.core import ProgramBusy, RigFaulted
+from backend.rig.lease import LeaseError, LeaseHeld, LeaseRequired
+from backend.rig.recorder import RecordingError
+from backend.rig.rig import RigNotRunning, RigTimeout
+from backend.rig.robot import NotSupportedError, RobotError
+from backend.rig.safety import SafetyError
+from backend.sts.errors import StsError
+from sim.errors import ActionError, IKError, UnknownTaskError
+
+log = logging.getLogger(__name__)
+
+
+class BadRequest(ValueError):
+    """A request the schemas let through but the route refuses (422)."""
+
+
+STATUS: dict[type[BaseException], int] = {
+    st.NotFound: 404,
+    st.InvalidValue: 422,
+    st.Conflict: 409,
+    st.StoreBusy: 503,
+    st.StoreClosed: 503,
+    ActionError: 422,
+    UnknownTaskError: 422,
+    IKError: 422,
+    SafetyError: 422,
+    StsError: 422,
+    BadRequest: 422,
+    LeaseHeld: 423,
+    LeaseRequired: 409,
+    RigFaulted: 409,
+    ProgramBusy: 409,
+    RecordingError: 409,
+    NotSupportedError: 409,
+    RobotError: 409,
+    RigNotRunning: 503,
+    RigTimeout: 503,
+}
+
+
+def _handler(status: int):
+    async def handle(request: Request, exc: Exception) -> JSONResponse:
+        body: dict[str, object] = {"detail": str(exc), "error": type(exc).__name__}
+        if isinstance(exc, LeaseError):
+            body["holder"] = exc.holder
+        if status >= 500:
+            log.warning("%s %s -> %d: %s", request.method, request.url.path, status, exc)
+        return JSONResponse(body, status_code=status)
+
+    return handle
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    for exc_class, status in STATUS.items():
+        app.add_exception_handler(exc_class, _handler(status))

@@ -1,0 +1,140 @@
+"""Schemas of the rig's routes: commands, lease, recording, programs, state."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field
+
+from backend.api.schemas.common import (
+    Delta6,
+    Joints7,
+    Label,
+    Quat,
+    Reason,
+    RequestBody,
+    Text,
+    Vec3,
+)
+
+StsModeName = Literal["visual", "tactile"]
+EpisodeKind = Literal["raw", "replay", "calibration", "rollout"]
+Outcome = Literal["success", "failure", "unknown"]
+
+
+class ResetIn(RequestBody):
+    task: str = Field(description="a task name (GET /tasks)", max_length=128)
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+
+
+class JointsIn(RequestBody):
+    q: Joints7
+    task: str | None = Field(None, max_length=128)
+
+
+class FreedriveIn(RequestBody):
+    on: bool
+
+
+class ActionIn(RequestBody):
+    delta: Delta6
+
+
+class PoseIn(RequestBody):
+    pos: Vec3
+    quat: Quat
+
+
+class HandTargetIn(RequestBody):
+    pos: Vec3 | None = Field(description="where the simulated hand pulls the tool; null lets go")
+    quat: Quat | None = None
+
+
+class StsModeIn(RequestBody):
+    mode: StsModeName
+
+
+class RecordingStartIn(RequestBody):
+    kind: EpisodeKind
+    task: str | None = Field(None, max_length=128, description="default: the last reset's task")
+    seed: int | None = None
+    settings: dict[str, Any] = Field(default_factory=dict)
+    parent_id: int | None = None
+    calibration_id: int | None = None
+    policy_id: int | None = None
+    labels: list[Label] = Field(default_factory=list, max_length=64)
+    notes: Text = ""
+
+
+class RecordingStopIn(RequestBody):
+    outcome: Outcome = "unknown"
+    failure_reason: Reason | None = None
+    labels: list[Label] | None = Field(None, max_length=64)
+    notes: Text | None = None
+
+
+class AbortIn(RequestBody):
+    reason: Reason
+
+
+class CommandOut(BaseModel):
+    """What a command did; motion commands also return the desired pose after it."""
+
+    desired_pos: list[float] | None = None
+    desired_quat: list[float] | None = None
+    applied: list[float] | None = Field(None, description="the action delta applied (6,)")
+    detail: dict[str, Any] = Field(default_factory=dict)
+
+
+class LeaseOut(BaseModel):
+    holder: str | None
+    expires_in_s: float | None
+    ttl_s: float
+    epoch: int
+
+
+class ProgramOut(BaseModel):
+    id: int
+    name: str
+    client_id: str
+    status: str
+    progress: float
+    message: str
+    error: str | None
+    cancel_reason: str | None
+
+
+class ImageOut(BaseModel):
+    format: str
+    media_type: str
+    data: str = Field(description="base64 of the encoded image")
+
+
+class StateOut(BaseModel):
+    """One rig snapshot. Poses: tool frame (STS membrane) in the base frame, m, wxyz."""
+
+    seq: int
+    wall_time: float
+    t: float = Field(description="robot clock, s")
+    kind: str
+    q: list[float]
+    tool_pos: list[float]
+    tool_quat: list[float]
+    desired_pos: list[float]
+    desired_quat: list[float]
+    freedrive: bool
+    sts_mode: str
+    wrench: list[float] | None = Field(description="F~ (Fx, Fy, Fz, tau_z), tactile mode")
+    contact: bool
+    sts_reference: bool
+    truth: dict[str, Any] | None
+    task: str | None
+    seed: int | None
+    fault: dict[str, Any] | None
+    lease: LeaseOut
+    recording: dict[str, Any] | None
+    program: ProgramOut | None
+    realtime: bool
+    tick_ms: float
+    cameras: list[str]
+    images: dict[str, ImageOut] | None = None

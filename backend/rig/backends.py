@@ -1,0 +1,36 @@
+"""Robot backends by name: what ``sts-studio serve --robot NAME`` can drive.
+
+Each row maps a name to ``factory(**options) -> RobotBackend``; factories import their
+module only when called (polymetis is optional and not on PyPI).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from backend.rig.robot import RobotBackend
+
+
+def _twin(**options: Any) -> RobotBackend:
+    from backend.rig.twin_robot import TwinRobot
+
+    return TwinRobot(**options)
+
+
+def _polymetis(**options: Any) -> RobotBackend:
+    from backend.rig.polymetis import PolymetisConfig, PolymetisRobot
+
+    return PolymetisRobot(PolymetisConfig(**options))
+
+
+ROBOTS: dict[str, Callable[..., RobotBackend]] = {"twin": _twin, "polymetis": _polymetis}
+
+
+def make_robot(name: str, **options: Any) -> RobotBackend:
+    """The backend called ``name``; ValueError lists the valid names."""
+    try:
+        factory = ROBOTS[name]
+    except KeyError:
+        raise ValueError(f"unknown robot backend {name!r}; valid: {', '.join(ROBOTS)}") from None
+    return factory(**options)

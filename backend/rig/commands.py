@@ -1,0 +1,117 @@
+"""The rig's command table: what callers may ask the rig thread to do, keyed by name.
+
+Each row runs in the rig thread as ``fn(core, client, **kwargs)``. ``motion`` rows need
+the caller to hold the control lease (and count as its heartbeat) and are refused
+while the rig is faulted (``recover`` excepted); ``exclusive`` rows are refused while a
+program runs (the program owns the arm; cancel it first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from backend.rig.rig import RigCore
+
+
+@dataclass(frozen=True)
+class CommandSpec:
+    fn: Callable[..., Any]
+    motion: bool = True
+    exclusive: bool = False
+    verb: str = "command motion"
+
+
+def _pose(core: RigCore) -> dict[str, list[float]]:
+    s = core.robot.state()
+    return {"desired_pos": s.desired_pos.tolist(), "desired_quat": s.desired_quat.tolist()}
+
+
+def reset(core: RigCore, client: str | None, *, task: str, seed: int = 0) -> dict[str, Any]:
+    core.refuse_while_recording("reset the scene")
+    core.robot.reset_task(task, seed)
+    core.task, core.seed = task, int(seed)
+    return {"task": task, "seed": int(seed), **_pose(core)}
+
+
+def move_to_joints(
+    core: RigCore, client: str | None, *, q: Any, task: str | None = None
+) -> dict[str, Any]:
+    core.refuse_while_recording("move to joints")
+    core.robot.move_to_joints(q, task=task)
+    if task is not None:
+        core.task = task
+    return _pose(core)
+
+
+def freedrive(core: RigCore, client: str | None, *, on: bool) -> dict[str, Any]:
+    core.robot.set_freedrive(on)
+    return {"freedrive": bool(on), **_pose(core)}
+
+
+def action(core: RigCore, client: str | None, *, delta: Any) -> dict[str, Any]:
+    applied = core.robot.apply_action(delta, strict=True)
+    return {"applied": np.asarray(applied).tolist(), **_pose(core)}
+
+
+def pose(core: RigCore, client: str | None, *, pos: Any, quat: Any) -> dict[str, Any]:
+    core.robot.set_desired_pose(pos, quat)
+    return _pose(core)
+
+
+def hand_target(core: RigCore, client: str | None, *, pos: Any, quat: Any = None) -> dict[str, Any]:
+    core.robot.set_hand_target(pos, quat)
+    return {"hand_target": None if pos is None else list(pos)}
+
+
+def sts_mode(core: RigCore, client: str | None, *, mode: str) -> dict[str, Any]:
+    core.robot.set_sts_mode(mode)
+    return {"sts_mode": mode}
+
+
+def recover(core: RigCore, client: str | None) -> dict[str, Any]:
+    return {"recovered": core.recover()}
+
+
+def start_recording(core: RigCore, client: str | None, **begin_kwargs: Any) -> Any:
+    if begin_kwargs.get("task") is None:
+        begin_kwargs["task"] = core.task
+    if begin_kwargs.get("seed") is None and begin_kwargs.get("task") == core.task:
+        begin_kwargs["seed"] = core.seed
+    return core.recorder.begin(owner=client or "unknown", state=core.robot.state(), **begin_kwargs)
+
+
+def stop_recording(core: RigCore, client: str | None, **finish_kwargs: Any) -> Any:
+    return core.recorder.finish(**finish_kwargs)
+
+
+def abort_recording(core: RigCore, client: str | None, *, reason: str) -> Any:
+    if core.recorder.open is None:
+        from backend.rig.recorder import RecordingError
+
+        raise RecordingError("no episode is recording; nothing to abort")
+    return core.recorder.abort(reason)
+
+
+def start_program(core: RigCore, client: str | None, **kwargs: Any) -> Any:
+    return core.start_program(**kwargs)
+
+
+COMMANDS: dict[str, CommandSpec] = {
+    "reset": CommandSpec(reset, exclusive=True, verb="reset the scene"),
+    "move_to_joints": CommandSpec(move_to_joints, exclusive=True, verb="move the arm"),
+    "freedrive": CommandSpec(freedrive, verb="switch freedrive"),
+    "action": CommandSpec(action, exclusive=True, verb="send an action"),
+    "pose": CommandSpec(pose, exclusive=True, verb="set the desired pose"),
+    "hand_target": CommandSpec(hand_target, verb="move the simulated hand"),
+    "sts_mode": CommandSpec(sts_mode, verb="switch the STS mode"),
+    "recover": CommandSpec(recover, verb="recover from a fault"),
+    "start_recording": CommandSpec(start_recording, verb="start recording"),
+    "stop_recording": CommandSpec(stop_recording, verb="stop recording"),
+    "abort_recording": CommandSpec(abort_recording, verb="abort the recording"),
+    "start_program": CommandSpec(start_program, exclusive=True, verb="start a program"),
+}

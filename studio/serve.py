@@ -1,0 +1,130 @@
+"""``sts-studio serve``: the rig thread, the HTTP API (uvicorn) and the extra services.
+
+Start-up: open the store under ``--data`` (episodes left recording by a killed process
+are marked aborted), start the rig (the twin by default), start the extra services
+(:data:`SERVICES`, e.g. the viser UI on ``--ui-port``), then serve the API until Ctrl-C
+or SIGTERM, and stop everything in reverse order (an episode still recording is
+aborted, the arm holds).
+
+Hooks for the other parts of the studio, both lists of ``"module:attribute"`` loaded at
+start-up; a module that does not exist yet is skipped with a log line:
+
+- :data:`SERVICES`: ``factory(studio: backend.server.Studio, config: ServeConfig) ->
+  Service`` (an object with ``start()`` and ``stop()``; ``start`` must not block: run
+  your server in your own thread). The viser UI goes here; it listens on
+  ``config.host:config.ui_port`` and drives the rig in-process (``studio.rig``).
+- :data:`JOB_LAUNCHERS`: a ``dict[str, backend.server.JobLauncher]`` (job kind ->
+  ``launch(store, config) -> Job``) offered by ``POST /jobs``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from studio.configs import ConfigError
+
+log = logging.getLogger(__name__)
+
+SERVICES: tuple[str, ...] = ("studio.ui.service:create_service",)
+JOB_LAUNCHERS: tuple[str, ...] = ("backend.jobs.launchers:JOB_LAUNCHERS",)
+
+
+@dataclass
+class ServeConfig:
+    data: Path | None = field(
+        default=None,
+        metadata={"help": "data folder (default: $STS_STUDIO_DATA or ~/.local/share/sts-studio)"},
+    )
+    host: str = field(default="127.0.0.1", metadata={"help": "address to bind (API and UI)"})
+    port: int = field(default=8000, metadata={"help": "HTTP API port"})
+    ui_port: int = field(default=8080, metadata={"help": "browser UI (viser) port"})
+    token: str | None = field(
+        default=None,
+        metadata={"help": "access token (default: $STS_STUDIO_TOKEN); required off loopback"},
+    )
+    realtime: bool = field(
+        default=True,
+        metadata={"help": "run the rig at 10 Hz in real time (--no-realtime: as fast as possible)"},
+    )
+    robot: Literal["twin", "polymetis"] = field(default="twin", metadata={"help": "robot backend"})
+    images: bool = field(default=True, metadata={"help": "render/read camera images"})
+    ui: bool = field(default=True, metadata={"help": "start the browser UI"})
+
+    def __post_init__(self) -> None:
+        from backend.api.settings import ApiSettings
+
+        if self.token is None:
+            self.token = os.environ.get("STS_STUDIO_TOKEN") or None
+        for name in ("port", "ui_port"):
+            if not 0 <= getattr(self, name) <= 65535:
+                raise ConfigError(
+                    f"--{name.replace('_', '-')} {getattr(self, name)} is not in 0..65535"
+                )
+        try:
+            self.api = ApiSettings(host=self.host, port=self.port, token=self.token)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+
+
+def _load(spec: str) -> Any | None:
+    module_name, _, attr = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name is not None and module_name.startswith(exc.name):
+            log.info("%s is not installed yet; skipping it", module_name)
+            return None
+        raise
+    return getattr(module, attr)
+
+
+def build_studio(config: ServeConfig) -> Any:
+    from backend.datadir import default_data_dir
+    from backend.rig.rig import RigConfig
+    from backend.server import Studio, StudioSettings
+
+    launchers: dict[str, Any] = {}
+    for spec in JOB_LAUNCHERS:
+        launchers.update(_load(spec) or {})
+    options = {"render": config.images} if config.robot == "twin" else {}
+    settings = StudioSettings(
+        data_dir=config.data or default_data_dir(),
+        robot=config.robot,
+        robot_options=options,
+        rig=RigConfig(realtime=config.realtime, images=config.images),
+    )
+    return Studio(settings, job_launchers=launchers)
+
+
+def run(config: ServeConfig) -> int:
+    from backend.rig.robot import RobotError
+    from backend.server import serve
+
+    studio = build_studio(config)
+    try:
+        studio.start()
+    except RobotError as exc:
+        log.error("could not start the rig: %s", exc)
+        return 1
+    try:
+        if config.ui:
+            for spec in SERVICES:
+                factory = _load(spec)
+                if factory is not None:
+                    studio.add_service(factory(studio, config))
+        url = f"http://{config.host}:{config.port}"
+        log.info("STS Studio: API %s (docs %s/docs), data in %s", url, url, studio.data_dir)
+        if config.token:
+            log.info("access token required (Authorization: Bearer <token>)")
+        serve(studio, config.api)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        log.info("stopping")
+        studio.stop()
+    return 0
