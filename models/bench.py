@@ -41,6 +41,7 @@ class BenchTrainConfig:
     steps: int = field(default=40, metadata={"help": "timed steps for the other profiles"})
     inference_calls: int = field(default=20, metadata={"help": "timed Policy.act calls"})
     threads: int | None = field(default=None, metadata={"help": "torch threads (default: torch's)"})
+    device: str = field(default="cpu", metadata={"help": "cpu, cuda or auto"})
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
@@ -51,7 +52,9 @@ class BenchTrainConfig:
             raise ConfigError("--paper-steps, --steps and --inference-calls must be at least 1")
 
 
-def bench_profile(name: str, steps: int, calls: int, episodes: list) -> dict[str, float]:
+def bench_profile(
+    name: str, steps: int, calls: int, episodes: list, device: str = "cpu"
+) -> dict[str, float]:
     profile = get_profile(name).with_overrides(
         steps=steps + 1, pretrained=False, log_every=1, checkpoint_every=10**9
     )
@@ -59,7 +62,9 @@ def bench_profile(name: str, steps: int, calls: int, episodes: list) -> dict[str
         episodes, BENCH_OBSERVATIONS, image_size=(profile.image_width, profile.image_height)
     )
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer(data, profile, seed=0, checkpoint_path=Path(tmp) / "bench.pt")
+        trainer = Trainer(
+            data, profile, seed=0, checkpoint_path=Path(tmp) / "bench.pt", device=device
+        )
         seen: list[Progress] = []
         trainer.run(progress=seen.append)
     # Progress reports are cumulative; difference out the warm-up step.
@@ -68,7 +73,7 @@ def bench_profile(name: str, steps: int, calls: int, episodes: list) -> dict[str
     total_last = (last.step * profile.batch_size) / last.samples_per_s
     load_first, load_last = first.loader_share * total_first, last.loader_share * total_last
     timed = total_last - total_first
-    policy = Policy(trainer.net)
+    policy = Policy(trainer.net, device=device)
     step = episodes[0].steps[0]
     obs = {WRIST_RGB: step.wrist_rgb, STS_RGB: step.sts_rgb, REL_POSE: np.asarray(step.pose[:7])}
     policy.act(obs)
@@ -92,7 +97,7 @@ def run(config: BenchTrainConfig) -> int:
     for name in config.profiles:
         steps = config.paper_steps if name == "paper" else config.steps
         log.info("bench train: %s, %d timed steps", name, steps)
-        results[name] = bench_profile(name, steps, config.inference_calls, episodes)
+        results[name] = bench_profile(name, steps, config.inference_calls, episodes, config.device)
     print(
         f"training bench: wrist+sts+pose, 212x120 synthetic images, {torch.get_num_threads()} threads"
     )

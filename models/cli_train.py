@@ -13,6 +13,7 @@ from pathlib import Path
 
 from backend import store as st
 from backend.datadir import default_data_dir
+from models.devices import DEVICES
 from models.errors import ModelsError, TrainingCancelled
 from models.observations import ALL_KEYS, OBSERVATION_SETS, parse_observation_set
 from models.profiles import PROFILES
@@ -42,6 +43,7 @@ class TrainConfig:
     steps: int | None = field(default=None, metadata={"help": "override the profile's steps"})
     weights: Path | None = field(default=None, metadata={"help": "ImageNet resnet18 .pth file"})
     resume: bool = field(default=False, metadata={"help": "continue existing checkpoints"})
+    device: str = field(default="auto", metadata={"help": "auto (CUDA if available), cpu, cuda"})
     data: Path | None = field(default=None, metadata={"help": "data folder"})
 
     def __post_init__(self) -> None:
@@ -59,6 +61,8 @@ class TrainConfig:
                 raise ConfigError(f"--{name} must be at least 1, got {value}")
         if self.weights is not None and not Path(self.weights).is_file():
             raise ConfigError(f"--weights: no file at {self.weights}")
+        if self.device.split(":")[0] not in DEVICES:
+            raise ConfigError(f"--device {self.device!r}; valid: {', '.join(DEVICES)}")
         self.keys = keys
 
     def requests(self) -> list[TrainRequest]:
@@ -72,6 +76,7 @@ class TrainConfig:
                 steps=self.steps,
                 weights_path=str(self.weights) if self.weights else None,
                 resume=self.resume,
+                device=self.device,
             )
             for seed in self.seeds
         ]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -55,6 +55,19 @@ class SampleDataset:
             elif key == PREV_REL_POSES:
                 obs[key] = self.prev_rel_poses.index_select(0, index)
         return obs, self.targets.index_select(0, index)
+
+    def to(self, device: torch.device) -> SampleDataset:
+        """The same samples on ``device`` (a GPU holds the whole uint8 cache; no copy on CPU)."""
+        if self.targets.device == device:
+            return self
+        return replace(
+            self,
+            images={k: v.to(device) for k, v in self.images.items()},
+            rel_pose=self.rel_pose.to(device),
+            prev_rel_poses=self.prev_rel_poses.to(device),
+            targets=self.targets.to(device),
+            episode_of=self.episode_of.to(device),
+        )
 
     def nbytes(self) -> int:
         return sum(t.numel() * t.element_size() for t in self.images.values())

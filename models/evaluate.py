@@ -3,8 +3,9 @@
 For each test seed: reset the task at that seed (STS starting in visual mode, or in the
 policy's fixed mode when it has no mode output), then until the task's automatic check ends
 the episode (success, slam, slip) or 12 s pass: observe (wrist and STS images, relative
-pose and the 5 previous ones), act, step. Each step is recorded with the observation it
-was taken on and the 7-value action chosen; the episode ends ``success`` or ``failure`` with
+pose and the 5 previous ones), act, step. Steps are recorded as the rig records them: the
+state after each 10 Hz period (pose, images, mode, ground truth) with the action applied in
+it (the capped 6-DoF delta and the commanded mode); the episode ends ``success`` or ``failure`` with
 the twin's reason. A non-finite action aborts the episode (kept for review) and counts as a
 failure.
 """
@@ -106,9 +107,10 @@ def rollout(
                 PREV_REL_POSES: prev,
             }
             action = policy.act(inputs)
-            if store is not None and episode_id is not None:
-                _record(store, episode_id, env, obs, action, steps)
             obs, _r, terminated, truncated, info = env.step(action)
+            if store is not None and episode_id is not None:
+                applied = np.concatenate([info["applied_action"], action[6:7]])
+                _record(store, episode_id, env, obs, applied, info["truth"], steps)
             steps += 1
             if terminated or truncated:
                 outcome = info["outcome"]
@@ -145,24 +147,30 @@ def rollout(
 
 
 def _record(
-    store: st.Store, episode_id: int, env: StsEnv, obs: dict, action: np.ndarray, index: int
+    store: st.Store,
+    episode_id: int,
+    env: StsEnv,
+    obs: dict,
+    action: np.ndarray,
+    truth: dict,
+    index: int,
 ) -> None:
-    desired = env.twin.desired_pose()
+    """Append step ``index`` as the rig does: the state after the period, the action of it."""
     images = {}
     if "wrist_rgb" in obs:
         images["wrist"] = obs["wrist_rgb"]
     if "sts_rgb" in obs:
         images["sts"] = obs["sts_rgb"]
-    truth = env.twin.ground_truth()
     st.append_step(
         store,
         episode_id=episode_id,
         t=index * CONTROL_DT_S,
         measured_pose=_pose(obs["tool_pos"], obs["tool_quat"]),
-        desired_pose=_pose(*desired),
+        desired_pose=_pose(*env.twin.desired_pose()),
         action=[float(a) for a in action],
         joints=[float(q) for q in env.twin.q()],
         sts_mode=obs["sts_mode"],
+        contact=bool(truth.get("handle_contact", False)),
         ground_truth={k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in truth.items()},
         images=images,
     )

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from models.checkpoint import load_checkpoint, load_weights
+from models.devices import resolve_device
 from models.episodes import decode_image, resize_image
 from models.errors import ObservationKeyError
 from models.network import PolicyNet
@@ -26,19 +27,23 @@ from models.spec import MODE_VISUAL, PolicySpec
 class Policy:
     """A network in eval mode plus what is needed to feed it one step at a time."""
 
-    def __init__(self, net: PolicyNet, metadata: dict[str, Any] | None = None) -> None:
-        self.net = net.eval()
+    def __init__(
+        self, net: PolicyNet, metadata: dict[str, Any] | None = None, device: str = "cpu"
+    ) -> None:
+        self.device = resolve_device(device)
+        self.net = net.to(self.device).eval()
         self.spec: PolicySpec = net.spec
         self.metadata = dict(metadata or {})
 
     @classmethod
-    def from_checkpoint(cls, path: Path) -> Policy:
-        """Load a trained policy; CheckpointError if the file is unusable."""
-        ckpt = load_checkpoint(path)
+    def from_checkpoint(cls, path: Path | str, device: str = "cpu") -> Policy:
+        """Load a trained policy (on ``device``); CheckpointError if the file is unusable."""
+        ckpt = load_checkpoint(Path(path))
         net = PolicyNet(ckpt.spec)
         load_weights(net, ckpt.model, Path(path))
         net.weights_source = str(ckpt.metadata.get("weights_source", "random"))
-        return cls(net, {**ckpt.metadata, "step": ckpt.step, "profile": ckpt.profile.name})
+        meta = {**ckpt.metadata, "step": ckpt.step, "profile": ckpt.profile.name}
+        return cls(net, meta, device)
 
     def _tensor(self, key: str, value: Any) -> torch.Tensor:
         if key in IMAGE_KEYS:
@@ -60,8 +65,8 @@ class Policy:
             raise ObservationKeyError(
                 f"observation lacks {missing}; this policy takes {list(self.spec.observations)}"
             )
-        batch = {k: self._tensor(k, obs[k]) for k in self.spec.observations}
-        out = self.net(batch)[0].numpy().astype(np.float32)
+        batch = {k: self._tensor(k, obs[k]).to(self.device) for k in self.spec.observations}
+        out = self.net(batch)[0].cpu().numpy().astype(np.float32)
         if not self.spec.has_mode:
             mode = self.spec.fixed_mode if self.spec.fixed_mode is not None else MODE_VISUAL
             out = np.concatenate([out, np.array([mode], dtype=np.float32)])

@@ -6,7 +6,7 @@ The job config (JSON object in the store's jobs table) has the keys of :class:`T
 (override; the lr is then halved at half of it), ``weights_path`` (ImageNet file),
 ``resume`` (continue this run's own checkpoint if it exists: CLI runs), ``resume_from_job``
 (continue the checkpoint of an earlier, e.g. cancelled, job with the same dataset,
-observations, profile and seed).
+observations, profile and seed), ``device`` (``auto``: CUDA when available, else CPU).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from models.devices import DEVICES
 from models.errors import ModelsError
 from models.observations import parse_observation_set, validate_keys
 from models.profiles import TrainProfile, get_profile
@@ -34,6 +35,7 @@ class TrainRequest:
     weights_path: str | None = None
     resume: bool = False
     resume_from_job: int | None = None
+    device: str = "auto"
 
     def __post_init__(self) -> None:
         if not isinstance(self.dataset, str) or not self.dataset:
@@ -42,6 +44,8 @@ class TrainRequest:
         keys = parse_observation_set(obs) if isinstance(obs, str) else validate_keys(obs)
         object.__setattr__(self, "observations", keys)
         get_profile(self.profile)
+        if self.device.split(":")[0] not in DEVICES:
+            raise RequestError(f"device: {self.device!r} is not one of {', '.join(DEVICES)}")
         for name in ("seed", "max_episodes", "steps", "resume_from_job"):
             value = getattr(self, name)
             if value is None and name != "seed":  # seed is required, the others optional

@@ -84,6 +84,7 @@ def train_from_store(
             "calibration_id": info.calibration_id,
             "job_id": job_id,
         },
+        device=request.device,
     )
     if request.resume_from_job is not None:
         trainer.resume(run_dir(data_dir, request, request.resume_from_job) / CHECKPOINT_NAME)

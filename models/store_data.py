@@ -3,7 +3,9 @@
 A store dataset is a named selection of episode ids. Its usable episodes (status
 ``complete``; episodes soft-deleted since are skipped)
 are read one at a time, their frames decoded and resized into the in-memory cache of
-:func:`models.dataset.build_dataset`. Cameras map to observation keys: ``wrist`` ->
+:func:`models.dataset.build_dataset`. A stored step holds the state *after* its action (the
+rig records after each control period), so actions are paired with the previous step's
+observation (see :func:`step_records`). Cameras map to observation keys: ``wrist`` ->
 ``wrist_rgb``, ``sts`` -> ``sts_rgb``. Mode labels come from the step's ``mode_label`` (the
 operator's label on replays), else its ``sts_mode``.
 """
@@ -56,16 +58,31 @@ def dataset_info(store: st.Store, name: str) -> StoreDatasetInfo:
     return StoreDatasetInfo(ds.name, list(ids), ds.calibration_id)
 
 
-def _step_record(step: Any) -> StepRecord:
-    label = step.mode_label or step.sts_mode
-    return StepRecord(
-        pose=np.asarray(step.measured_pose, dtype=np.float64),
-        action=None if step.action is None else np.asarray(step.action[:6], dtype=np.float32),
-        mode_label=MODE_VALUE[label],
-        sensor_mode=MODE_VALUE[step.sts_mode],
-        wrist_rgb=step.images.get("wrist"),
-        sts_rgb=step.images.get("sts"),
-    )
+def step_records(steps: list[Any]) -> list[StepRecord]:
+    """Store steps -> training steps (observation, then the command issued from it).
+
+    The rig records step k *after* control period k: its pose and images are the result of
+    the action applied during period k. So the observation that action k+1 was chosen from
+    is step k, and the training pair is (step k's pose and images, step k+1's action and
+    mode label). The first action (chosen from the unrecorded start state) is not a
+    sample, and the last step has no next action.
+    """
+    out = []
+    for k, step in enumerate(steps):
+        nxt = steps[k + 1] if k + 1 < len(steps) else None
+        action = None if nxt is None or nxt.action is None else nxt.action[:6]
+        label = (nxt.mode_label or nxt.sts_mode) if nxt is not None else step.sts_mode
+        out.append(
+            StepRecord(
+                pose=np.asarray(step.measured_pose, dtype=np.float64),
+                action=None if action is None else np.asarray(action, dtype=np.float32),
+                mode_label=MODE_VALUE[label],
+                sensor_mode=MODE_VALUE[step.sts_mode],
+                wrist_rgb=step.images.get("wrist"),
+                sts_rgb=step.images.get("sts"),
+            )
+        )
+    return out
 
 
 def iter_episodes(
@@ -85,7 +102,7 @@ def iter_episodes(
         steps = st.get_steps(store, episode_id=episode_id, images=bool(cameras), cameras=cameras)
         yield EpisodeRecord(
             episode_id=episode_id,
-            steps=[_step_record(s) for s in steps],
+            steps=step_records(steps),
             start_pose=None if ep.start_tool_pose is None else np.asarray(ep.start_tool_pose),
             info={"kind": ep.kind, "task": ep.task, "calibration_id": ep.calibration_id},
         )

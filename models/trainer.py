@@ -23,6 +23,7 @@ from torch import nn
 
 from models.checkpoint import Checkpoint, load_checkpoint, load_weights, save_checkpoint
 from models.dataset import SampleDataset
+from models.devices import resolve_device
 from models.errors import CheckpointError, TrainingCancelled
 from models.network import PolicyNet, build_network
 from models.optim import make_optimizer, set_lr
@@ -70,14 +71,17 @@ class Trainer:
         checkpoint_path: Path,
         weights_path: Path | None = None,
         metadata: dict[str, Any] | None = None,
+        device: str = "auto",
     ) -> None:
-        self.dataset = dataset
+        self.device = resolve_device(device)
+        self.dataset = dataset.to(self.device)
         self.profile = profile
         self.seed = seed
         self.checkpoint_path = Path(checkpoint_path)
         self.rng = seed_everything(seed)
         self.spec = profile.policy_spec(dataset.observations, dataset.has_mode, dataset.fixed_mode)
         self.net: PolicyNet = build_network(self.spec, profile.pretrained, weights_path)
+        self.net.to(self.device)
         self.optimizer = make_optimizer(self.net, profile)
         self.step = 0
         self.metadata = {
@@ -95,7 +99,7 @@ class Trainer:
         return Checkpoint(
             spec=self.spec,
             profile=self.profile,
-            model=self.net.state_dict(),
+            model={k: v.detach().cpu() for k, v in self.net.state_dict().items()},
             step=self.step,
             optimizer=self.optimizer.state_dict(),
             rng={"torch": torch.get_rng_state(), "numpy": self.rng.bit_generator.state},
@@ -152,7 +156,7 @@ class Trainer:
             t0 = time.perf_counter()
             rng_state = self.rng.bit_generator.state
             buffers = {k: b.clone() for k, b in self.net.named_buffers()}  # BN stats: small
-            index = torch.from_numpy(self.rng.integers(0, n, size=p.batch_size))
+            index = torch.from_numpy(self.rng.integers(0, n, size=p.batch_size)).to(self.device)
             obs, target = self.dataset.batch(index)
             t1 = time.perf_counter()
             lr = p.lr_at(self.step)
@@ -167,7 +171,7 @@ class Trainer:
             nn.utils.clip_grad_norm_(self.net.parameters(), p.grad_clip)
             self.optimizer.step()
             self.step += 1
-            loss_value = float(loss.detach())
+            loss_value = float(loss.detach())  # also waits for the GPU: honest timings
             if not np.isfinite(loss_value):
                 self.save()
                 raise FloatingPointError(f"loss became {loss_value} at step {self.step}")

@@ -51,7 +51,8 @@ def test_eval_cli_stores_each_rollout_with_the_policy(trained, capsys):
             steps = st.get_steps(s, episode_id=ep.id, images=True)
             assert all(len(step.action) == 7 and np.all(np.isfinite(step.action)) for step in steps)
             assert steps[0].images["sts"].shape == (120, 212, 3)
-            assert steps[0].sts_mode == "visual"  # a mode-switching policy starts visual
+            for step in steps:  # the commanded mode is in effect for the frame after it
+                assert step.sts_mode == ("tactile" if step.action[6] > 0 else "visual")
 
 
 def test_full_rollout_gets_the_twins_verdict(trained):
