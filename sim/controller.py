@@ -36,14 +36,16 @@ class ImpedanceGains:
 
 #: The replay / policy stiffness (the released system's values).
 STIFF = ImpedanceGains()
-#: Freedrive: gravity-compensated and nearly limp, with a little damping so that a
-#: released arm comes to rest instead of drifting.
+#: Freedrive: gravity-compensated and limp at the tool, with a little damping so that a
+#: released arm comes to rest instead of drifting, and a weak pull of the elbow (in the
+#: null space only, so the tool still moves freely) toward the posture freedrive began
+#: in, so the redundant joints do not wander into their limits while someone guides it.
 FREEDRIVE = ImpedanceGains(
     k_trans=0.0,
     k_rot=0.0,
     d_trans=2.0,
     d_rot=0.05,
-    k_null=(0.0,) * 7,
+    k_null=(12.0, 12.0, 12.0, 12.0, 6.0, 6.0, 2.0),
     d_null=(0.3, 0.3, 0.3, 0.3, 0.1, 0.1, 0.05),
 )
 

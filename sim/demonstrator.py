@@ -43,7 +43,7 @@ class DemoConfig:
     door_speed: float = 0.16
     lead: float = 0.05
     approach_gap: float = 0.012  # stop this far before the contact point, then press
-    open_target: float = OPEN_ANGLE + 0.08
+    open_target: float = OPEN_ANGLE + 0.06
     retreat: float = 0.05
 
 

@@ -18,7 +18,7 @@ from sim.errors import UnknownTaskError
 from sim.transforms import mat_to_quat, quat_mul, quat_to_mat, rotvec_to_quat
 
 #: Door angle (rad) counted as fully open.
-OPEN_ANGLE = 0.9
+OPEN_ANGLE = 0.7
 #: Door angle (rad) counted as closed.
 CLOSED_ANGLE = 0.02
 #: Closing speed (rad/s) at which a door hitting its frame has slammed.

@@ -24,7 +24,14 @@ from sim.cabinet import DOORS, DoorModel, HingeSpring
 from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
 from sim.errors import ActionError, IKError
 from sim.ik import solve_ik
-from sim.tasks import TaskSpec, get_task, nominal_start, randomise_start, tool_quat_for_press
+from sim.tasks import (
+    OPEN_ANGLE,
+    TaskSpec,
+    get_task,
+    nominal_start,
+    randomise_start,
+    tool_quat_for_press,
+)
 from sim.transforms import compose_tool_delta, mat_to_quat, quat_error_local, quat_normalize
 
 log = logging.getLogger(__name__)
@@ -100,24 +107,41 @@ class Twin:
         pos, quat = self.nominal_start_pose(spec)
         q_nominal = self._nominal_joints(spec, pos, quat)
         pos, quat = randomise_start(pos, quat, spec, seed)
-        q = solve_ik(self.model, pos, quat, q_nominal)
+        q = solve_ik(self.model, pos, quat, q_nominal, iters=500)
         self.task, self.seed = spec, int(seed)
         self._reset_state(q)
 
     def _nominal_joints(self, spec: TaskSpec, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        """IK of the task's nominal start pose: the solution with the widest margin to the
-        joint limits over a few deterministic restarts, cached per task."""
+        """IK of the task's nominal start pose, cached per task: of a few deterministic
+        restarts, the solution that keeps the widest margin to the joint limits both at
+        the start and where the task ends (the handle at the door's goal angle), so the
+        motion between them does not run the wrist into a limit."""
         if spec.name not in self._nominal_cache:
             lo, hi = self.model.jnt_range[:7, 0], self.model.jnt_range[:7, 1]
+            goal = OPEN_ANGLE + 0.1 if spec.goal == "open" else 0.0
+            path = [
+                self.doors.contact_point(spec.door, a)
+                for a in np.linspace(spec.door_start, goal, 5)[1:]
+            ]
             rng = np.random.default_rng(0)
             best, best_margin = None, -np.inf
-            for k in range(6):
-                seed_q = Q_SEED if k == 0 else Q_SEED + rng.uniform(-0.8, 0.8, 7)
+            for k in range(12):
+                seed_q = Q_SEED if k == 0 else Q_SEED + rng.uniform(-1.0, 1.0, 7)
                 try:
                     q = solve_ik(self.model, pos, quat, seed_q)
                 except IKError:
                     continue
                 margin = float(np.min(np.minimum(q - lo, hi - q)))
+                q_path = q
+                for point, press in path:  # follow the handle to the goal angle
+                    try:
+                        q_path = solve_ik(
+                            self.model, point, tool_quat_for_press(press), q_path, iters=400
+                        )
+                    except IKError:
+                        margin -= 1.0  # unreachable on the way: a poor start posture
+                        break
+                    margin = min(margin, float(np.min(np.minimum(q_path - lo, hi - q_path))))
                 if margin > best_margin:
                     best, best_margin = q, margin
             if best is None:
@@ -183,6 +207,7 @@ class Twin:
         Leaving freedrive holds the arm where it is."""
         self.freedrive = bool(on)
         self.controller.set_gains(FREEDRIVE if on else STIFF)
+        self.controller.null_target[:] = self.data.qpos[:7]
         if not on:
             pos, quat = self.tool_pose()
             self.controller.desired_pos[:] = pos
@@ -405,9 +430,10 @@ class Twin:
     def sts(self):
         """The STS simulator (sim.sts), created on first use."""
         if self._sts is None:
-            from sim.sts import StsSimulator
+            from sim.sts import StsSimConfig, StsSimulator
 
-            self._sts = StsSimulator(self.model, self.renderer)
+            config = StsSimConfig(mode_latency_frames=self.config.sts_latency_frames)
+            self._sts = StsSimulator(self.model, self.renderer, config)
         return self._sts
 
     def render_sts(self) -> np.ndarray:

@@ -24,10 +24,11 @@
   </asset>
 
   <worldbody>
-    <!-- carcass: front plane x = 0.78, centred at y = -0.35; two doors stacked, both hinged on the right
-         (y = -0.55) and opening toward the robot; bottom door z 0.25..0.45 with the
-         flat handle, top door z 0.47..0.67 with the glass knob -->
-    <body name="cabinet" pos="0.78 -0.30 0.46" childclass="cabinet">
+    <!-- carcass: front plane x = 0.78, centred at y = -0.35 and z = 0.56; two doors stacked, both hinged on the right
+         (y = -0.55) and opening toward the robot; bottom door z 0.35..0.55 with the
+         flat handle, top door z 0.57..0.77 with the glass knob (heights at which
+         opening either door keeps the Panda's wrist clear of joint 5's limit) -->
+    <body name="cabinet" pos="0.78 -0.30 0.56" childclass="cabinet">
       <geom name="cabinet_back" type="box" size="0.01 0.27 0.23" pos="0.30 -0.05 0" material="carcass"/>
       <geom name="cabinet_top" type="box" size="0.16 0.27 0.01" pos="0.15 -0.05 0.22" material="carcass"/>
       <geom name="cabinet_bottom" type="box" size="0.16 0.27 0.01" pos="0.15 -0.05 -0.22" material="carcass"/>

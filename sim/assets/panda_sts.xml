@@ -19,7 +19,8 @@
 
   <default>
     <default class="panda">
-      <joint axis="0 0 1" armature="0.1" damping="0.1" range="-2.8973 2.8973"/>
+      <!-- stiff joint limits: the default soft limit lets a saturated joint sink 0.05 rad past its stop -->
+      <joint axis="0 0 1" armature="0.1" damping="0.1" range="-2.8973 2.8973" solreflimit="0.004 1" solimplimit="0.95 0.99 0.001"/>
       <motor ctrlrange="-87 87"/>
       <default class="visual">
         <geom contype="0" conaffinity="0" group="2" material="panda_white"/>
@@ -111,8 +112,8 @@
                         <body name="sts_pad" pos="0 0 0.0585" gravcomp="1">
                           <inertial mass="0.01" pos="0 0 0" diaginertia="2e-7 2e-7 3e-7"/>
                           <!-- gel: normal 3000 N/m, shear 1500 N/m, twist 0.3 Nm/rad -->
-                          <joint name="sts_pad_x" type="slide" axis="1 0 0" range="-0.004 0.004" stiffness="1500" damping="6" armature="0"/>
-                          <joint name="sts_pad_y" type="slide" axis="0 1 0" range="-0.004 0.004" stiffness="1500" damping="6" armature="0"/>
+                          <joint name="sts_pad_x" type="slide" axis="1 0 0" range="-0.007 0.007" stiffness="1500" damping="6" armature="0"/>
+                          <joint name="sts_pad_y" type="slide" axis="0 1 0" range="-0.007 0.007" stiffness="1500" damping="6" armature="0"/>
                           <joint name="sts_pad_z" type="slide" axis="0 0 1" range="-0.006 0.0005" stiffness="3000" damping="8" armature="0"/>
                           <joint name="sts_pad_twist" type="hinge" axis="0 0 1" range="-0.35 0.35" stiffness="0.3" damping="0.002" armature="0"/>
                           <geom name="sts_membrane" type="box" size="0.017 0.012 0.0015" pos="0 0 0.0015"

@@ -27,7 +27,7 @@
   <worldbody>
     <light name="ceiling" pos="0.4 0 2.2" dir="0 0 -1" castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="1" conaffinity="2"/>
-    <geom name="table" type="box" size="0.3 0.5 0.02" pos="0.75 -0.3 0.21" rgba="0.45 0.45 0.45 1" contype="1" conaffinity="2"/>
+    <geom name="table" type="box" size="0.3 0.5 0.02" pos="0.75 -0.3 0.31" rgba="0.45 0.45 0.45 1" contype="1" conaffinity="2"/>
     <camera name="overview" pos="-0.5 -1.1 1.2" xyaxes="0.9 -0.44 0 0.22 0.45 0.87" fovy="55"/>
   </worldbody>
 

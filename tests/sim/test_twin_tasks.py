@@ -9,7 +9,7 @@ from sim.demonstrator import DemoConfig, ScriptedDemonstrator
 from sim.env import StsEnv
 from sim.errors import ActionError
 from sim.replay import mean_normal_force, replay_poses
-from sim.tasks import TASKS, get_task, judge
+from sim.tasks import CLOSED_ANGLE, OPEN_ANGLE, TASKS, get_task, judge
 from sim.twin import Twin
 
 
@@ -20,7 +20,7 @@ def test_scripted_demo_succeeds_and_the_check_fires(demos, task):
     truth = [s.truth for s in result.steps]
     assert any(t["handle_contact"] for t in truth)
     angle = truth[-1]["door_angle"]
-    assert angle >= 0.9 if get_task(task).goal == "open" else angle <= 0.02
+    assert angle >= OPEN_ANGLE if get_task(task).goal == "open" else angle <= CLOSED_ANGLE
 
 
 @pytest.mark.parametrize("task", [t for t in TASKS if t.endswith("Open")])
