@@ -1,0 +1,11 @@
+"""The browser UI (viser): live view, teach, replay, calibrate, train, evaluate, review.
+
+:func:`studio.ui.service.create_service` is what ``sts-studio serve`` starts (its
+SERVICES hook): a viser server on ``--ui-port`` driving the rig in-process. Modules:
+
+- ``app``: the viser server, the shared live view and 3-D scene, the 10 Hz UI loop;
+- ``session``: one browser tab (client id, control lease, queued commands, notifications);
+- ``forms``: inline form errors and validators;
+- ``live``, ``arm_view``, ``control``: the live panel, the 3-D twin, the lease bar;
+- ``teach``, ``replay``, ``calibrate``, ``train``, ``evaluate``, ``review``: the tabs.
+"""

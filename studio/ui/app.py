@@ -1,0 +1,232 @@
+"""The viser app: shared live view and 3-D scene, one :class:`Session` per browser tab,
+and the 10 Hz UI loop.
+
+Threads: viser runs its own server thread and a pool for callbacks; callbacks only queue
+requests (rig commands, programs) or touch the store. :class:`UiApp` runs one loop
+thread that, every 0.1 s, takes the rig's latest snapshot and updates every view inside
+one ``server.atomic()`` block: the live panel, the 3-D arm, and each tab's panels; it
+also renews the lease of tabs that hold control (the deadman heartbeat). The time the
+loop spends per tick (ms) is kept in :attr:`UiApp.tick_ms` (last), :meth:`tick_stats`
+(mean / p95 / max over the last 300 ticks) and logged every 30 s.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from studio.ui.session import Session
+
+log = logging.getLogger(__name__)
+
+PERIOD_S = 0.1
+#: the panels of a tab, in order: (label, icon, "module:class")
+PANELS: tuple[tuple[str, str, str], ...] = (
+    ("Teach", "hand-finger", "studio.ui.teach:TeachPanel"),
+    ("Replay", "player-play", "studio.ui.replay:ReplayPanel"),
+    ("Calibrate", "adjustments", "studio.ui.calibrate:CalibratePanel"),
+    ("Train", "brain", "studio.ui.train:TrainPanel"),
+    ("Evaluate", "chart-bar", "studio.ui.evaluate:EvaluatePanel"),
+    ("Review", "list-search", "studio.ui.review:ReviewPanel"),
+)
+
+
+def _load(spec: str) -> Any:
+    import importlib
+
+    module, _, attr = spec.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+class UiApp:
+    """See the module docstring. ``studio``: :class:`backend.server.Studio` (started)."""
+
+    def __init__(self, studio: Any, host: str, port: int) -> None:
+        self.studio = studio
+        self.rig = studio.rig
+        self.store = studio.store
+        self.data_dir = studio.data_dir
+        self.host, self.port = host, port
+        self.server: Any = None
+        self.sessions: dict[int, Session] = {}
+        self._sessions_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._times: deque[float] = deque(maxlen=300)
+        self.tick_ms: float | None = None
+        self.ticks = 0
+        self.arm = None
+        self.live = None
+        self.hand = None
+
+    # ------------------------------------------------------------ lifecycle
+    def start(self) -> UiApp:
+        import viser
+
+        from studio.ui.arm_view import ArmView
+        from studio.ui.live import LivePanel
+
+        self.server = viser.ViserServer(host=self.host, port=self.port, verbose=False)
+        self.server.gui.configure_theme(dark_mode=False, show_logo=False)
+        self.server.scene.set_up_direction("+z")
+        self.live = LivePanel(self.server.gui)
+        try:
+            self.arm = ArmView(self.server.scene)
+        except Exception:  # no MJCF (e.g. a trimmed install): frames only
+            log.exception("could not build the 3-D arm; showing the tool frame only")
+            self.arm = None
+        snap = self.rig.latest
+        self.hand = self.server.scene.add_transform_controls(
+            "/hand_target",
+            scale=0.12,
+            disable_rotations=True,
+            position=tuple(snap.tool_pos),
+            wxyz=tuple(snap.tool_quat),
+        )
+        self.hand.on_update(self._on_hand)
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        self._thread = threading.Thread(target=self._loop, name="ui-loop", daemon=True)
+        self._thread.start()
+        log.info("browser UI on http://%s:%d", self.host, self.server.get_port())
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
+        for session in list(self.sessions.values()):
+            session.release_control()
+        if self.server is not None:
+            self.server.stop()
+
+    @property
+    def url(self) -> str:
+        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        return f"http://{host}:{self.server.get_port()}"
+
+    # ------------------------------------------------------------ clients
+    def _connect(self, client: Any) -> None:
+        session = Session(self, client)
+        try:
+            self._build_session(session)
+        except Exception:
+            log.exception("building the UI for %s failed", session.client_id)
+        with self._sessions_lock:
+            self.sessions[client.client_id] = session
+
+    def _disconnect(self, client: Any) -> None:
+        with self._sessions_lock:
+            session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.release_control()
+
+    def _on_hand(self, event: Any) -> None:
+        if event.client is None:
+            return
+        session = self.sessions.get(event.client.client_id)
+        teach = session.panels.get("teach") if session is not None else None
+        if teach is not None:
+            teach.on_drag()
+
+    def _build_session(self, session: Session) -> None:
+        from studio.ui.control import ControlBar
+
+        gui = session.gui
+        session.panels["control"] = ControlBar(session)
+        tabs = gui.add_tab_group()
+        for label, icon, spec in PANELS:
+            with tabs.add_tab(label, icon=_icon(icon)):
+                session.panels[label.lower()] = _load(spec)(session)
+
+    def broadcast_refresh(self, what: str) -> None:
+        """Tell every tab that ``what`` changed in the store (e.g. 'episodes')."""
+        for session in list(self.sessions.values()):
+            for panel in list(session.panels.values()):
+                refresh = getattr(panel, "on_store_changed", None)
+                if refresh is not None:
+                    try:
+                        refresh(what)
+                    except Exception:
+                        log.exception("refresh of %s failed", type(panel).__name__)
+
+    # ------------------------------------------------------------ the loop
+    def _loop(self) -> None:
+        next_t = time.monotonic()
+        last_log = next_t
+        while not self._stop.is_set():
+            next_t += PERIOD_S
+            try:
+                self.tick()
+            except Exception:
+                log.exception("UI tick failed")
+            now = time.monotonic()
+            if now - last_log > 30.0 and self._times:
+                last_log = now
+                s = self.tick_stats()
+                log.info(
+                    "UI update %.1f ms mean, %.1f ms p95 per tick (%d tabs)",
+                    s["mean_ms"],
+                    s["p95_ms"],
+                    len(self.sessions),
+                )
+            delay = next_t - time.monotonic()
+            if delay < 0:
+                next_t = time.monotonic()
+            else:
+                self._stop.wait(delay)
+
+    def tick(self) -> None:
+        """One UI update from the latest snapshot (see the module docstring)."""
+        t0 = time.perf_counter()
+        snap = self.rig.hub.latest
+        if snap is None:
+            return
+        sessions = list(self.sessions.values())
+        for session in sessions:
+            session.heartbeat()
+        with self.server.atomic():
+            self.live.tick(snap, self.tick_ms)
+            if self.arm is not None:
+                door, angle = _door(snap)
+                self.arm.update(snap.q, door, angle)
+                self.arm.set_frames(
+                    (snap.tool_pos, snap.tool_quat), (snap.desired_pos, snap.desired_quat)
+                )
+            for session in sessions:
+                session.tick(snap)
+        self.tick_ms = 1000.0 * (time.perf_counter() - t0)
+        self._times.append(self.tick_ms)
+        self.ticks += 1
+
+    def tick_stats(self) -> dict[str, float]:
+        """Server-side UI update time per tick over the last 300 ticks (ms)."""
+        if not self._times:
+            return {"ticks": 0, "mean_ms": 0.0, "p95_ms": 0.0, "max_ms": 0.0}
+        a = np.asarray(self._times)
+        return {
+            "ticks": float(self.ticks),
+            "mean_ms": float(a.mean()),
+            "p95_ms": float(np.percentile(a, 95)),
+            "max_ms": float(a.max()),
+        }
+
+
+def _door(snap: Any) -> tuple[str | None, float | None]:
+    from sim.tasks import TASKS
+
+    if snap.truth is None or snap.task not in TASKS:
+        return None, None
+    return TASKS[snap.task].door, snap.truth.get("door_angle")
+
+
+def _icon(name: str) -> Any:
+    import viser
+
+    key = name.upper().replace("-", "_")
+    return getattr(viser.Icon, key, None)

@@ -1,0 +1,119 @@
+"""Evaluate tab: model, task, episodes, seed; launch; the results table.
+
+One evaluation job through the studio's ``evaluate`` job launcher (the models package's
+``python -m models.eval_job``; config ``model_id``, ``task``, ``episodes``,
+``test_seed``). Each rollout is stored as an episode (open it in Review). The table
+lists the job's ``result.rollouts`` (seed, verdict, reason, steps, episode) and the
+success rate, as the job reports them; nothing is shown before the job reports.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from backend import store as st
+from sim.tasks import TASKS
+from studio.ui import forms
+from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
+
+if TYPE_CHECKING:
+    from backend.rig.snapshot import Snapshot
+    from studio.ui.session import Session
+
+KIND = "evaluate"
+NO_MODELS = "(no trained models yet)"
+
+
+def model_options(store: st.Store) -> tuple[str, ...]:
+    return tuple(
+        f"#{m.id} {m.dataset} · {m.observation_set} · {m.profile} · seed {m.seed}"
+        for m in st.list_models(store)
+    ) or (NO_MODELS,)
+
+
+def results_table(result: dict | None) -> str:
+    rows = (result or {}).get("rollouts") or []
+    if not rows:
+        return ""
+    lines = [
+        f"**{result.get('task')}**: success rate **{100 * result.get('success_rate', 0):.0f}%** "
+        f"over {len(rows)} episode(s)",
+        "",
+        "| # | seed | verdict | reason | steps | episode |",
+        "|---|---|---|---|---|---|",
+    ]
+    for i, r in enumerate(rows):
+        verdict = "success" if r.get("success") else "failure"
+        lines.append(
+            f"| {i} | {r.get('seed')} | {verdict} | {r.get('reason') or ''} | "
+            f"{r.get('steps')} | {r.get('episode_id') or '-'} |"
+        )
+    return "\n".join(lines)
+
+
+class EvaluatePanel:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        gui = session.gui
+        models = model_options(session.store)
+        self.model = gui.add_dropdown("Model", models, initial_value=models[0])
+        self.refresh = gui.add_button("Refresh models")
+        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
+        self.episodes = gui.add_number("Episodes", 10, step=1)
+        self.seed = gui.add_number("First test seed", 1000, step=1)
+        self.error = forms.InlineError(gui)
+        self.launch = gui.add_button("Launch evaluation", color="green")
+        self.available = gui.add_markdown("")
+        self.watch = JobWatcher(session, KIND, self._render)
+        self.table = gui.add_markdown("")
+        if launcher_for(session, KIND) is None:
+            self.available.content = f"**Not available**: {not_available(session, KIND)}"
+        self.refresh.on_click(lambda _: self.on_store_changed("models"))
+        self.launch.on_click(lambda _: self._launch())
+
+    def config(self) -> dict:
+        model_id = forms.option_id("Model", self.model.value, "train a model first (Train tab)")
+        try:
+            st.get_model(self.session.store, model_id=model_id)
+        except st.StoreError as exc:
+            raise forms.FormError(f"Model: {exc}") from None
+        return {
+            "model_id": model_id,
+            "task": forms.task_name(self.task.value),
+            "episodes": forms.whole_number("Episodes", self.episodes.value, 1),
+            "test_seed": forms.whole_number("First test seed", self.seed.value, 0),
+        }
+
+    def _launch(self) -> None:
+        s = self.session
+        try:
+            config = self.config()
+            launcher = launcher_for(s, KIND)
+            if launcher is None:
+                raise forms.FormError(not_available(s, KIND))
+        except forms.FormError as exc:
+            self.error.show(str(exc))
+            return
+        self.error.clear()
+        try:
+            job = launcher(s.store, config)
+        except Exception as exc:
+            self.error.show(f"not launched: {exc}")
+            return
+        s.notify("Evaluation", f"launched job {job.id}")
+        self.watch.refresh_list(select=job.id)
+        self.watch.poll(force=True)
+
+    def _render(self, job: st.Job) -> None:
+        self.table.content = results_table(job.result)
+
+    def on_store_changed(self, what: str) -> None:
+        if what == "models":
+            options = model_options(self.session.store)
+            current = self.model.value
+            self.model.options = options
+            if current in options:
+                self.model.value = current
+
+    def tick(self, snap: Snapshot) -> None:
+        self.watch.poll()

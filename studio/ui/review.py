@@ -1,0 +1,330 @@
+"""Review tab: find episodes (failed first), scrub their frames with synced plots, label.
+
+Filters: kind, task, outcome, label, review flag, deleted ones too. Opening an episode
+loads its steps (signals only); the timeline slider shows the wrist and STS frames of
+that step (read from the store on demand) and draws the plots up to it over the whole
+episode's time axis: F~ (Fx, Fy, Fz, tau_z; unscaled), the measured tool position (m,
+base frame), the commanded action's translation (m, tool frame), and the flags: mode
+label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
+Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
+restore; export to ``<data>/exports``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import cv2
+import numpy as np
+
+from backend import store as st
+from backend.store import values as store_values
+from sim.tasks import TASKS
+from studio.ui import forms
+
+if TYPE_CHECKING:
+    from backend.rig.snapshot import Snapshot
+    from studio.ui.session import Session
+
+ANY = "(any)"
+NONE_FOUND = "(no episodes match)"
+_BLANK = np.zeros((120, 212, 3), np.uint8)
+
+
+def _decode(frame: st.Frame) -> np.ndarray:
+    img = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def _series(*labels: str, colors=("#e6194b", "#3cb44b", "#4363d8", "#f58231")) -> tuple:
+    return ({"label": "t (s)"},) + tuple(
+        {"label": lab, "stroke": colors[i % len(colors)], "width": 1.5}
+        for i, lab in enumerate(labels)
+    )
+
+
+class EpisodeSignals:
+    """An episode's per-step signals as arrays (T rows)."""
+
+    def __init__(self, steps: list[st.Step]) -> None:
+        n = len(steps)
+        self.t = np.array([s.t for s in steps], float)
+        self.wrench = np.array(
+            [s.wrench if s.wrench is not None else [np.nan] * 4 for s in steps], float
+        ).reshape(n, 4)
+        self.pos = np.array([s.measured_pose[:3] for s in steps], float).reshape(n, 3)
+        self.action = np.array(
+            [s.action[:3] if s.action is not None else [np.nan] * 3 for s in steps], float
+        ).reshape(n, 3)
+        self.mode = np.array([1.0 if s.mode_label == "tactile" else 0.0 for s in steps])
+        self.contact = np.array([1.0 if s.contact else 0.0 for s in steps])
+        gt = [s.ground_truth or {} for s in steps]
+        self.has_truth = any("contact" in g for g in gt)
+        self.true_contact = np.array([1.5 if g.get("contact") else 0.5 for g in gt]) * (
+            1.0 if self.has_truth else np.nan
+        )
+        self.labels = [s.mode_label or "-" for s in steps]
+
+
+class ReviewPanel:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        gui = session.gui
+        with gui.add_folder("Find episodes"):
+            self.kind = gui.add_dropdown("Kind", (ANY, *store_values.KINDS), initial_value=ANY)
+            self.task = gui.add_dropdown("Task", (ANY, *TASKS), initial_value=ANY)
+            self.outcome = gui.add_dropdown(
+                "Outcome", (ANY, *store_values.OUTCOMES), initial_value=ANY
+            )
+            self.label_filter = gui.add_text("Label", "")
+            self.flag = gui.add_dropdown(
+                "Review flag", (ANY, "flagged", "not flagged"), initial_value=ANY
+            )
+            self.deleted = gui.add_checkbox("Include deleted", False)
+            self.search = gui.add_button("Search (failed first)")
+            self.error = forms.InlineError(gui)
+            self.found = gui.add_markdown("")
+        self.episode = gui.add_dropdown("Episode", (NONE_FOUND,), initial_value=NONE_FOUND)
+        self.info = gui.add_markdown("")
+        self.slider = gui.add_slider("Step", min=0, max=1, step=1, initial_value=0, disabled=True)
+        self.readout = gui.add_markdown("")
+        self.wrist = gui.add_image(_BLANK, label="wrist", format="jpeg")
+        self.sts = gui.add_image(_BLANK, label="STS", format="jpeg")
+        empty = (np.zeros(2),)
+        self.plot_f = gui.add_uplot(
+            empty * 5, _series("F~x", "F~y", "F~z", "tau_z"), title="F~", aspect=2.0
+        )
+        self.plot_p = gui.add_uplot(
+            empty * 4, _series("x", "y", "z"), title="tool position (m)", aspect=2.0
+        )
+        self.plot_a = gui.add_uplot(
+            empty * 4, _series("dx", "dy", "dz"), title="action translation (m)", aspect=2.0
+        )
+        self.plot_m = gui.add_uplot(
+            empty * 4,
+            _series("mode label (1 = tactile)", "STS contact", "true contact (twin, 0.5/1.5)"),
+            title="mode and contact",
+            aspect=2.0,
+        )
+        with gui.add_folder("Label"):
+            self.set_outcome = gui.add_dropdown(
+                "Outcome", store_values.OUTCOMES, initial_value="unknown"
+            )
+            self.failure_reason = gui.add_text("Failure reason", "")
+            self.notes = gui.add_text("Notes", "", multiline=True)
+            self.review = gui.add_checkbox("Flag for review", False)
+            self.save = gui.add_button("Save labels")
+            self.label_error = forms.InlineError(gui)
+        with gui.add_folder("Delete / restore / export", expand_by_default=False):
+            self.delete_reason = gui.add_text("Delete reason", "")
+            self.delete = gui.add_button("Delete (soft)", color="red")
+            self.restore = gui.add_button("Restore")
+            self.export = gui.add_button("Export")
+            self.manage_error = forms.InlineError(gui)
+        self.current: st.Episode | None = None
+        self.signals: EpisodeSignals | None = None
+        self.search.on_click(lambda _: self.run_search())
+        self.episode.on_update(lambda e: e.client is not None and self.open_selected())
+        self.slider.on_update(lambda e: e.client is not None and self.show_step(self._index()))
+        self.save.on_click(lambda _: self._save())
+        self.delete.on_click(lambda _: self._delete())
+        self.restore.on_click(lambda _: self._restore())
+        self.export.on_click(lambda _: self._export())
+        self.run_search()
+
+    # ------------------------------------------------------------ finding
+    def _filter(self) -> dict[str, Any]:
+        f: dict[str, Any] = {}
+        for key, handle in (("kind", self.kind), ("task", self.task), ("outcome", self.outcome)):
+            if handle.value != ANY:
+                f[key] = handle.value
+        label = self.label_filter.value.strip()
+        if label:
+            f["label"] = label
+        if self.flag.value != ANY:
+            f["review"] = self.flag.value == "flagged"
+        if self.deleted.value:
+            f["include_deleted"] = True
+        return f
+
+    def run_search(self, open_first: bool = True) -> None:
+        try:
+            page = st.list_episodes(
+                self.session.store, order="failed_first", limit=100, **self._filter()
+            )
+        except st.StoreError as exc:
+            self.error.show(str(exc))
+            return
+        self.error.clear()
+        options = tuple(
+            f"#{e.id} {e.kind} {e.task} · {e.outcome}"
+            + (" · DELETED" if e.status == "deleted" else "")
+            + (" · flagged" if e.review else "")
+            for e in page.items
+        ) or (NONE_FOUND,)
+        self.episode.options = options
+        self.found.content = (
+            f"{page.total} episode(s) match; showing {len(page.items)}, failed first."
+        )
+        if not open_first and self.current is not None:
+            mine = [o for o in options if o.startswith(f"#{self.current.id} ")]
+            if mine:
+                self.episode.value = mine[0]
+            return
+        if options[0] != NONE_FOUND:
+            self.episode.value = options[0]
+            self.open_selected()
+
+    def on_store_changed(self, what: str) -> None:
+        if what == "episodes":
+            self.run_search(open_first=self.current is None)
+
+    # ------------------------------------------------------------ viewing
+    def open_selected(self) -> None:
+        try:
+            episode_id = forms.option_id("Episode", self.episode.value, "search for episodes")
+        except forms.FormError:
+            return
+        self.open(episode_id)
+
+    def open(self, episode_id: int) -> None:
+        store = self.session.store
+        try:
+            ep = st.get_episode(store, episode_id=episode_id)
+            steps = st.get_steps(store, episode_id=episode_id)
+        except st.StoreError as exc:
+            self.session.error(exc, "Open failed")
+            return
+        self.current = ep
+        self.signals = EpisodeSignals(steps) if steps else None
+        why = f" ({ep.failure_reason})" if ep.failure_reason else ""
+        status = f"deleted: {ep.deleted_reason}" if ep.status == "deleted" else ep.status
+        self.info.content = (
+            f"**Episode {ep.id}** {ep.kind} · {ep.task} · seed {ep.seed} · "
+            f"**{ep.outcome}**{why} · {ep.step_count} steps · {status}"
+            + (f" · replay of {ep.parent_id}" if ep.parent_id else "")
+            + (f" · labels {', '.join(ep.labels)}" if ep.labels else "")
+        )
+        self.set_outcome.value = ep.outcome
+        self.failure_reason.value = ep.failure_reason or ""
+        self.notes.value = ep.notes or ""
+        self.review.value = ep.review
+        n = len(steps)
+        self.slider.max = max(1, n - 1)
+        self.slider.disabled = n < 2
+        self.slider.value = 0
+        self.show_step(0)
+
+    def _index(self) -> int:
+        n = 0 if self.signals is None else len(self.signals.t)
+        return int(min(max(0, round(self.slider.value)), max(0, n - 1)))
+
+    def show_step(self, i: int) -> None:
+        ep, sig = self.current, self.signals
+        if ep is None or sig is None:
+            self.readout.content = "no steps"
+            return
+        store = self.session.store
+        with self.session.app.server.atomic():
+            for cam, handle in (("wrist", self.wrist), ("sts", self.sts)):
+                try:
+                    handle.image = _decode(
+                        st.get_frame(store, episode_id=ep.id, index=i, camera=cam)
+                    )
+                except st.NotFound:
+                    handle.image = _BLANK
+            k = i + 1
+            x = sig.t
+            scales = {"x": {"time": False, "auto": False, "range": (float(x[0]), float(x[-1]))}}
+            for plot, cols in (
+                (self.plot_f, sig.wrench.T),
+                (self.plot_p, sig.pos.T),
+                (self.plot_a, sig.action.T),
+                (self.plot_m, (sig.mode, sig.contact, sig.true_contact)),
+            ):
+                plot.scales = scales
+                plot.data = (x[:k], *(np.asarray(c)[:k] for c in cols))
+            w = sig.wrench[i]
+            self.readout.content = (
+                f"step {i} · t {x[i]:.1f} s · label **{sig.labels[i]}** · "
+                f"F~ [{', '.join(f'{v:.2f}' for v in w)}] · contact "
+                f"{'yes' if sig.contact[i] else 'no'}"
+                + (
+                    f" · true contact {'yes' if sig.true_contact[i] > 1 else 'no'}"
+                    if sig.has_truth
+                    else ""
+                )
+            )
+
+    # ------------------------------------------------------------ labelling
+    def _save(self) -> None:
+        if self.current is None:
+            self.label_error.show("open an episode first")
+            return
+        reason = self.failure_reason.value.strip()
+        try:
+            ep = st.annotate_episode(
+                self.session.store,
+                episode_id=self.current.id,
+                outcome=self.set_outcome.value,
+                failure_reason=(reason or None) if self.set_outcome.value == "failure" else None,
+                notes=self.notes.value,
+                review=bool(self.review.value),
+            )
+        except st.StoreError as exc:
+            self.label_error.show(str(exc))
+            return
+        self.label_error.clear()
+        self.session.notify("Saved", f"episode {ep.id}: {ep.outcome}")
+        self.open(ep.id)
+
+    def _delete(self) -> None:
+        if self.current is None:
+            self.manage_error.show("open an episode first")
+            return
+        reason = self.delete_reason.value.strip()
+        if not reason:
+            self.manage_error.show("give a reason for deleting the episode")
+            return
+        try:
+            st.delete_episode(self.session.store, episode_id=self.current.id, reason=reason)
+        except st.StoreError as exc:
+            self.manage_error.show(str(exc))
+            return
+        self.manage_error.clear()
+        self.open(self.current.id)
+        self.session.app.broadcast_refresh("episodes")
+
+    def _restore(self) -> None:
+        if self.current is None:
+            self.manage_error.show("open an episode first")
+            return
+        try:
+            st.restore_episode(self.session.store, episode_id=self.current.id)
+        except st.StoreError as exc:
+            self.manage_error.show(str(exc))
+            return
+        self.manage_error.clear()
+        self.open(self.current.id)
+        self.session.app.broadcast_refresh("episodes")
+
+    def _export(self) -> None:
+        if self.current is None:
+            self.manage_error.show("open an episode first")
+            return
+        try:
+            path = st.export_episode(
+                self.session.store,
+                episode_id=self.current.id,
+                data_dir=self.session.app.data_dir,
+                overwrite=True,
+            )
+        except st.StoreError as exc:
+            self.manage_error.show(str(exc))
+            return
+        self.manage_error.clear()
+        self.session.notify("Exported", str(path))
+        self.readout.content += f"  \nexported to `{path}`"
+
+    def tick(self, snap: Snapshot) -> None:
+        pass

@@ -1,0 +1,47 @@
+"""The UI as a studio service: ``create_service(studio, config) -> UiService``.
+
+``sts-studio serve`` calls :func:`create_service` after the rig started and
+:meth:`UiService.start` (non-blocking: viser serves from its own threads) listens on
+``config.host:config.ui_port``; :meth:`UiService.stop` closes it before the rig stops.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from studio.ui.app import UiApp
+
+log = logging.getLogger(__name__)
+
+
+class UiService:
+    def __init__(self, studio: Any, host: str, port: int) -> None:
+        self.studio = studio
+        self.host, self.port = host, port
+        self.app: UiApp | None = None
+
+    def start(self) -> None:
+        self.app = UiApp(self.studio, self.host, self.port).start()
+
+    def stop(self) -> None:
+        if self.app is not None:
+            self.app.stop()
+            stats = self.app.tick_stats()
+            log.info(
+                "UI stopped after %d ticks: %.1f ms mean, %.1f ms p95 per tick",
+                stats["ticks"],
+                stats["mean_ms"],
+                stats["p95_ms"],
+            )
+            self.app = None
+
+    @property
+    def url(self) -> str:
+        assert self.app is not None, "start the UI first"
+        return self.app.url
+
+
+def create_service(studio: Any, config: Any) -> UiService:
+    """The studio's SERVICES hook (see :mod:`studio.serve`)."""
+    return UiService(studio, config.host, config.ui_port)

@@ -1,0 +1,167 @@
+"""One browser tab's view of the studio: its client id, lease, notifications, commands.
+
+Every browser tab (viser client) gets a :class:`Session`. It names the tab to the rig
+(``ui-<viser client id>``), holds the control lease when the operator pressed "Take
+control" (the UI loop renews it every tick as the heartbeat), and turns rig commands into
+queued requests: :meth:`Session.command` only submits to the rig's queue and reports an
+error as a notification when the rig answers, so a viser callback never waits on the arm.
+
+Panels hang off the session (``session.panels``) and get :meth:`tick` calls from the UI
+loop thread (10 Hz) with the latest snapshot.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:
+    import viser
+
+    from backend.rig.snapshot import Snapshot
+    from studio.ui.app import UiApp
+
+log = logging.getLogger(__name__)
+
+
+class Panel(Protocol):
+    def tick(self, snap: Snapshot) -> None: ...
+
+
+class Session:
+    """See the module docstring. Thread-safe for the calls viser callbacks make."""
+
+    def __init__(self, app: UiApp, client: viser.ClientHandle) -> None:
+        self.app = app
+        self.client = client
+        self.client_id = f"ui-{client.client_id}"
+        self.wants_control = False
+        self.panels: dict[str, Panel] = {}
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------ shortcuts
+    @property
+    def rig(self):
+        return self.app.rig
+
+    @property
+    def store(self):
+        return self.app.store
+
+    @property
+    def gui(self):
+        return self.client.gui
+
+    # ------------------------------------------------------------ feedback
+    def notify(self, title: str, body: str, *, error: bool = False) -> None:
+        """A notification in this tab only (errors in red, closed after a few seconds)."""
+        try:
+            self.client.add_notification(
+                title,
+                body,
+                color="red" if error else "blue",
+                auto_close_seconds=8.0 if error else 4.0,
+            )
+        except Exception:  # the tab may have gone away meanwhile
+            log.debug("notification to %s failed", self.client_id, exc_info=True)
+
+    def error(self, exc: BaseException | str, title: str = "Refused") -> None:
+        log.info("%s: %s: %s", self.client_id, title, exc)
+        self.notify(title, str(exc), error=True)
+
+    # ------------------------------------------------------------ lease
+    def take_control(self) -> bool:
+        try:
+            self.rig.lease.acquire(self.client_id)
+        except Exception as exc:
+            self.error(exc, "Control not taken")
+            return False
+        self.wants_control = True
+        self.notify("Control", "You hold the control lease; other browsers watch.")
+        return True
+
+    def release_control(self) -> None:
+        self.wants_control = False
+        if self.rig.lease.holds(self.client_id):
+            try:
+                self.rig.lease.release(self.client_id)
+            except Exception as exc:
+                self.error(exc, "Release failed")
+
+    @property
+    def holds_control(self) -> bool:
+        return self.rig.lease.holds(self.client_id)
+
+    def heartbeat(self) -> None:
+        """Renew the lease while this tab wants it (called by the UI loop each tick)."""
+        if not self.wants_control:
+            return
+        if not self.rig.lease.holds(self.client_id):
+            self.wants_control = False
+            self.notify("Control lost", "The control lease expired or was taken.", error=True)
+            return
+        try:
+            self.rig.lease.renew(self.client_id)
+        except Exception:
+            self.wants_control = False
+
+    def require_control(self, what: str) -> bool:
+        """True if this tab holds the lease; otherwise a notification saying who does."""
+        if self.holds_control:
+            return True
+        holder = self.rig.lease.info().holder
+        who = f"{holder!r} holds it" if holder else "nobody holds it"
+        self.error(
+            f"this browser may not {what}: it does not hold the control lease ({who}); "
+            "press 'Take control' first",
+            "Not in control",
+        )
+        return False
+
+    # ------------------------------------------------------------ commands
+    def command(
+        self,
+        name: str,
+        *,
+        title: str | None = None,
+        on_done: Callable[[Any], None] | None = None,
+        **kwargs: Any,
+    ) -> Future | None:
+        """Queue rig command ``name`` under this tab's id; errors become notifications."""
+        try:
+            fut = self.rig.submit(name, client=self.client_id, **kwargs)
+        except Exception as exc:
+            self.error(exc, title or name)
+            return None
+
+        def done(f: Future) -> None:
+            exc = f.exception()
+            if exc is not None:
+                self.error(exc, title or f"{name} refused")
+            elif on_done is not None:
+                try:
+                    on_done(f.result())
+                except Exception:
+                    log.exception("after %s", name)
+
+        fut.add_done_callback(done)
+        return fut
+
+    def run_program(self, fn: Callable[..., Any], *args: Any, name: str, **kwargs: Any):
+        """Start a rig program under this tab's lease; None (and a notification) if refused."""
+        try:
+            return self.rig.run_program(fn, *args, client=self.client_id, name=name, **kwargs)
+        except Exception as exc:
+            self.error(exc, f"{name} not started")
+            return None
+
+    # ------------------------------------------------------------ ticks
+    def tick(self, snap: Snapshot) -> None:
+        for name, panel in list(self.panels.items()):
+            try:
+                panel.tick(snap)
+            except Exception:
+                log.exception("panel %s tick failed for %s", name, self.client_id)

@@ -1,0 +1,205 @@
+"""Teach tab: task and seed, reset, freedrive, record/stop, discard; the hand handle.
+
+On the twin the operator drags the transform handle in the 3-D view (the tool target,
+base frame, m): outside a recording each drag queues ``hand_target`` (the twin's hand
+pulls the tool there through a spring); while recording, the teach program reads the
+handle every period. "Scripted demo" lets the twin's virtual human do the demo.
+Recording is :func:`backend.workflows.teach.teach_program` run as a rig program.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from backend.workflows.teach import ScriptedHand, teach_program
+from sim.tasks import TASKS
+from studio.ui import forms
+
+if TYPE_CHECKING:
+    from backend.rig.snapshot import Snapshot
+    from studio.ui.session import Session
+
+
+def scripted_teach_program(robot, ctx, task: str, seed: int):
+    """Rig program: reset ``task`` at ``seed`` and teach it with the virtual human."""
+    robot.reset_task(task, seed)
+    yield
+    twin = getattr(robot.backend, "twin", None)
+    if twin is None:
+        raise RuntimeError("the scripted demo needs the MuJoCo twin (robot backend 'twin')")
+    hand = ScriptedHand(twin, task, seed)
+    return (yield from teach_program(robot, ctx, task, seed=seed, hand=hand))
+
+
+class TeachPanel:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        gui = session.gui
+        gui.add_markdown(
+            "Reset the task, then **Record** and drag the handle in the 3-D view "
+            "(the twin's hand pulls the tool through a spring). Recording starts once the "
+            "tool moved 5 mm."
+        )
+        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
+        self.seed = gui.add_number("Seed", 0, step=1)
+        self.error = forms.InlineError(gui)
+        self.reset = gui.add_button("Reset task", icon=None)
+        with gui.add_folder("Freedrive and hand"):
+            self.fd_on = gui.add_button("Freedrive on")
+            self.fd_off = gui.add_button("Freedrive off")
+            self.snap_handle = gui.add_button("Handle to tool")
+            self.let_go = gui.add_button("Let go of the hand")
+        self.record = gui.add_button("Record", color="red")
+        self.stop = gui.add_button("Stop", visible=False)
+        self.scripted = gui.add_button("Scripted demo (virtual human)")
+        self.discard_reason = gui.add_dropdown(
+            "Discard reason", ("human error", "force error", "other"), initial_value="human error"
+        )
+        self.discard = gui.add_button("Discard last demo", color="gray", disabled=True)
+        self.result = gui.add_markdown("")
+        self._stop = threading.Event()
+        self._handle = None
+        self._last_episode: int | None = None
+        self._shown = None
+        self._last_drag_error = 0.0
+        self.reset.on_click(lambda _: self._reset())
+        self.fd_on.on_click(lambda _: self._freedrive(True))
+        self.fd_off.on_click(lambda _: self._freedrive(False))
+        self.snap_handle.on_click(lambda _: self.handle_to_tool())
+        self.let_go.on_click(lambda _: self._let_go())
+        self.record.on_click(lambda _: self._record(scripted=False))
+        self.scripted.on_click(lambda _: self._record(scripted=True))
+        self.stop.on_click(lambda _: self._stop.set())
+        self.discard.on_click(lambda _: self._discard())
+
+    # ------------------------------------------------------------ form
+    def _form(self) -> tuple[str, int]:
+        task = forms.task_name(self.task.value)
+        seed = forms.whole_number("Seed", self.seed.value, 0)
+        return task, seed
+
+    def _reset(self) -> None:
+        try:
+            task, seed = self._form()
+        except forms.FormError as exc:
+            self.error.show(str(exc))
+            return
+        self.error.clear()
+        if self.session.require_control("reset the scene"):
+            self.session.command(
+                "reset",
+                task=task,
+                seed=seed,
+                title="Reset",
+                on_done=lambda _: self.handle_to_tool(),
+            )
+
+    def _freedrive(self, on: bool) -> None:
+        if self.session.require_control("switch freedrive"):
+            self.session.command("freedrive", on=on, title="Freedrive")
+
+    def _let_go(self) -> None:
+        if self.session.require_control("move the hand"):
+            self.session.command("hand_target", pos=None, title="Hand")
+
+    def handle_to_tool(self) -> None:
+        hand = self.session.app.hand
+        snap = self.session.rig.latest
+        if hand is not None:
+            hand.position = tuple(snap.tool_pos)
+            hand.wxyz = tuple(snap.tool_quat)
+
+    # ------------------------------------------------------------ the handle
+    def hand_target(self, _snap: Any) -> tuple[np.ndarray, np.ndarray] | None:
+        """The teach program's ``hand``: the handle's pose (read in the rig thread)."""
+        hand = self.session.app.hand
+        if hand is None:
+            return None
+        return np.asarray(hand.position, float), np.asarray(hand.wxyz, float)
+
+    def on_drag(self) -> None:
+        """This tab dragged the handle (the app routes the handle's updates here)."""
+        s = self.session
+        if not s.holds_control:
+            now = time.monotonic()
+            if now - self._last_drag_error > 3.0:
+                self._last_drag_error = now
+                s.require_control("move the hand")
+            return
+        if s.rig.program is not None:
+            return  # the teach program reads the handle itself
+        hand = s.app.hand
+        s.command("hand_target", pos=list(hand.position), quat=list(hand.wxyz), title="Hand")
+
+    # ------------------------------------------------------------ recording
+    def _record(self, scripted: bool) -> None:
+        try:
+            task, seed = self._form()
+        except forms.FormError as exc:
+            self.error.show(str(exc))
+            return
+        self.error.clear()
+        s = self.session
+        if not s.require_control("teach"):
+            return
+        self._stop.clear()
+        if scripted:
+            handle = s.run_program(scripted_teach_program, task, seed, name="teach (scripted)")
+        else:
+            self.handle_to_tool()
+            hand = self.hand_target if s.rig.kind == "twin" else None
+            handle = s.run_program(
+                teach_program, task, seed=seed, hand=hand, stop=self._stop.is_set, name="teach"
+            )
+        if handle is not None:
+            self._handle = handle
+            self.result.content = f"Teaching {task} (seed {seed}) ..."
+
+    def _discard(self) -> None:
+        from backend import store as st
+
+        if self._last_episode is None:
+            return
+        reason = f"discarded: {self.discard_reason.value}"
+        try:
+            st.delete_episode(self.session.store, episode_id=self._last_episode, reason=reason)
+        except Exception as exc:
+            self.session.error(exc, "Discard failed")
+            return
+        self.result.content = f"Demo {self._last_episode} discarded ({reason})."
+        self._last_episode = None
+        self.discard.disabled = True
+        self.session.app.broadcast_refresh("episodes")
+
+    def tick(self, snap: Snapshot) -> None:
+        h = self._handle
+        running = h is not None and not h.done()
+        if running != self._shown:
+            self._shown = running
+            self.record.visible = not running
+            self.scripted.disabled = running
+            self.stop.visible = running
+        if h is not None and h.done():
+            self._handle = None
+            self._finished(h)
+
+    def _finished(self, h: Any) -> None:
+        if h.status == "succeeded" and h.result is not None:
+            r = h.result
+            self._last_episode = r.episode_id
+            if r.episode_id is None:
+                self.result.content = "No demo recorded: the tool never moved 5 mm."
+            else:
+                why = f" ({r.reason})" if r.reason else ""
+                self.result.content = (
+                    f"Raw demo **{r.episode_id}**: {r.steps} steps, {r.outcome}{why}."
+                )
+            self.discard.disabled = r.episode_id is None
+        else:
+            err = h.error or h.cancel_reason
+            self.result.content = f"Teaching {h.status}: {err}"
+        self.session.app.broadcast_refresh("episodes")
