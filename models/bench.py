@@ -34,7 +34,7 @@ BENCH_OBSERVATIONS = (WRIST_RGB, STS_RGB, REL_POSE)
 @dataclass
 class BenchTrainConfig:
     profiles: tuple[str, ...] = field(
-        default=("paper", "cpu-small"),
+        default=("cpu-small", "paper"),
         metadata={"help": f"profiles to time: {', '.join(PROFILES)}"},
     )
     paper_steps: int = field(default=4, metadata={"help": "timed steps for the paper profile"})
