@@ -11,4 +11,28 @@ COMMANDS = [
         run="backend.store.bench:run",
         help="time recording a step and reading an episode in the SQLite store",
     ),
+    Command(
+        name="collect",
+        config="backend.workflows.cli:CollectConfig",
+        run="backend.workflows.cli:run_collect",
+        help="teach N scripted raw demos of a task on the twin and store them as a dataset",
+    ),
+    Command(
+        name="calibrate",
+        config="backend.workflows.cli:CalibrateConfig",
+        run="backend.workflows.cli:run_calibrate",
+        help="run the autonomous calibration on the twin, fit it and (by default) accept it",
+    ),
+    Command(
+        name="replay",
+        config="backend.workflows.cli:ReplayConfig",
+        run="backend.workflows.cli:run_replay",
+        help="replay a dataset of raw demos (force-matched or not, with mode labels) into a new dataset",
+    ),
+    Command(
+        name="experiment replay-fm",
+        config="backend.workflows.experiment:ReplayFmConfig",
+        run="backend.workflows.experiment:run",
+        help="replay success and force error with and without force matching, per task",
+    ),
 ]

@@ -32,7 +32,13 @@ from sim.tasks import (
     randomise_start,
     tool_quat_for_press,
 )
-from sim.transforms import compose_tool_delta, mat_to_quat, quat_error_local, quat_normalize
+from sim.transforms import (
+    compose_tool_delta,
+    mat_to_quat,
+    quat_error_local,
+    quat_normalize,
+    quat_to_mat,
+)
 
 log = logging.getLogger(__name__)
 
@@ -149,16 +155,21 @@ class Twin:
             self._nominal_cache[spec.name] = best
         return self._nominal_cache[spec.name]
 
-    def reset_calibration(self, seed: int, gap: tuple[float, float] = (0.001, 0.003)) -> None:
+    def reset_calibration(
+        self, seed: int, gap: tuple[float, float] = (0.001, 0.003), lateral: float = 0.004
+    ) -> None:
         """Calibration start: the glass-knob door locked shut and the membrane facing the
-        knob ``gap`` m (uniform, seeded) away from touching it, stiff."""
+        knob ``gap`` m (uniform, seeded) away from touching it, stiff, with the contact
+        point moved up to ``lateral`` m off the membrane centre (demos do not touch the
+        knob dead centre either)."""
         rng = np.random.default_rng(seed)
         self.reset("GlassKnobOpen", seed)
         self.doors.lock("knob", True)
         mujoco.mj_forward(self.model, self.data)
         point, press = self.doors.contact_point("knob")
-        pos = point - rng.uniform(*gap) * press
         quat = tool_quat_for_press(press)
+        side = quat_to_mat(quat)[:, :2] @ rng.uniform(-lateral, lateral, 2)
+        pos = point - rng.uniform(*gap) * press + side
         q = solve_ik(self.model, pos, quat, self.q())
         self._reset_state(q)
         self.doors.lock("knob", True)

@@ -12,14 +12,13 @@ motion is undone between trajectories. Then every axis is fitted
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from backend.workflows.calibration import Calibration, fit_calibration
+from backend.workflows.headless import wrench4
 from backend.workflows.plots import scatter_fit_png
-from backend.workflows.session import Program, SensorSession
 from sim.transforms import compose_tool_delta, tool_delta_between
 from studio.configs import ConfigError
 
@@ -35,7 +34,9 @@ class CalibrationRunConfig:
     press_travel: tuple[float, float] = (0.025, 0.035)
     press_step: float = 0.001
     shear_sets: int = 2
-    shear_depth: float = 0.010
+    shear_depth: float = (
+        0.015  # commanded press before shearing: K e = 11 N keeps a 10 mm shear stuck
+    )
     shear_travel: float = 0.010
     shear_step: float = 0.001
     twist_sets: int = 2
@@ -84,16 +85,10 @@ def _plan_size(cfg: CalibrationRunConfig) -> int:
     return press + shear + twist
 
 
-def calibration_program(
-    session: SensorSession,
-    cfg: CalibrationRunConfig = CalibrationRunConfig(),
-    progress: Callable[[float, str], None] | None = None,
-) -> Program:
-    """Run the calibration; returns a :class:`CalibrationRun` (fitted, with plots).
-
-    Raises :class:`backend.workflows.calibration.CalibrationRefused` when the data is
-    degenerate."""
-    robot = session.robot
+def calibration_program(robot, ctx, cfg: CalibrationRunConfig = CalibrationRunConfig()):
+    """Rig program: run the calibration; returns a :class:`CalibrationRun` (fitted, with
+    plots). Progress goes to ``ctx.report``. Raises
+    :class:`backend.workflows.calibration.CalibrationRefused` when the data is degenerate."""
     rng = np.random.default_rng(cfg.seed)
     data: dict[str, tuple[list[float], list[float]]] = {a: ([], []) for a in ("x", "y", "z", "tz")}
     total = max(1, _plan_size(cfg))
@@ -101,25 +96,28 @@ def calibration_program(
 
     def hold(pos, quat, axis: str | None, index: int | None, component: int | None):
         nonlocal done
-        robot.set_desired_pose(pos, quat)
+        yield from _ramp_to(robot, ctx, pos, quat)
         for _ in range(cfg.settle_steps):
-            obs = session.step()
             yield
+        snap = ctx.state
         if axis is not None:
-            err = tool_delta_between(obs.state.tool_pos, obs.state.tool_quat, pos, quat)
+            err = tool_delta_between(snap.tool_pos, snap.tool_quat, pos, quat)
             data[axis][0].append(float(err[component]))
-            data[axis][1].append(float(obs.wrench[index]))
+            data[axis][1].append(float(wrench4(snap)[index]))
         done += 1
-        if progress is not None:
-            progress(min(1.0, done / total), axis or "moving")
+        ctx.report(min(0.99, done / total), f"calibrating {axis or 'moving'}")
 
     def start(k: int):
         robot.reset_calibration(int(rng.integers(1 << 30)) + k)
-        session.restart("tactile")
-        for _ in range(2):  # the rest frame becomes the tracker's reference
-            session.step()
+        robot.set_sts_mode("tactile")
+        ctx.reset_sts_reference()
+        for _ in range(2):  # the untouched frame becomes the tracker's reference
             yield
-        return robot.state()
+        return ctx.state
+
+    def lift(s0):
+        """Undo the motion: back to the start pose, short of contact."""
+        yield from hold(s0.tool_pos, s0.tool_quat, None, None, None)
 
     k = 0
     for _ in range(cfg.presses):
@@ -129,15 +127,18 @@ def calibration_program(
         for d in np.arange(cfg.press_step, travel + 1e-9, cfg.press_step):
             pos, quat = compose_tool_delta(s0.tool_pos, s0.tool_quat, np.array([0, 0, d, 0, 0, 0]))
             yield from hold(pos, quat, "z", 2, 2)
-        yield from hold(s0.tool_pos, s0.tool_quat, None, None, None)  # undo
+        yield from lift(s0)
     for _ in range(cfg.shear_sets):
         s0 = yield from start(k)
         k += 1
-        for d in np.arange(cfg.press_step, cfg.shear_depth + 1e-9, cfg.press_step):
-            pos, quat = compose_tool_delta(s0.tool_pos, s0.tool_quat, np.array([0, 0, d, 0, 0, 0]))
-            yield from hold(pos, quat, None, None, None)
         for comp, axis in ((0, "x"), (1, "y")):
             for sign in (1.0, -1.0):
+                # press, shear one way in 1 mm steps, come back, lift off (re-reference)
+                for d in np.arange(cfg.press_step, cfg.shear_depth + 1e-9, cfg.press_step):
+                    pos, quat = compose_tool_delta(
+                        s0.tool_pos, s0.tool_quat, np.array([0, 0, d, 0, 0, 0])
+                    )
+                    yield from hold(pos, quat, None, None, None)
                 for d in np.arange(cfg.shear_step, cfg.shear_travel + 1e-9, cfg.shear_step):
                     delta = np.array([0, 0, cfg.shear_depth, 0, 0, 0], float)
                     delta[comp] = sign * d
@@ -147,7 +148,7 @@ def calibration_program(
                     s0.tool_pos, s0.tool_quat, np.array([0, 0, cfg.shear_depth, 0, 0, 0])
                 )
                 yield from hold(pos, quat, None, None, None)
-        yield from hold(s0.tool_pos, s0.tool_quat, None, None, None)
+                yield from lift(s0)
     for _ in range(cfg.twist_sets):
         s0 = yield from start(k)
         k += 1
@@ -160,7 +161,7 @@ def calibration_program(
                     s0.tool_pos, s0.tool_quat, np.array([0, 0, cfg.shear_depth, 0, 0, sign * a])
                 )
                 yield from hold(pos, quat, "tz", 3, 5)
-        yield from hold(s0.tool_pos, s0.tool_quat, None, None, None)
+        yield from lift(s0)
 
     run = CalibrationRun({a: (np.array(e), np.array(f)) for a, (e, f) in data.items()})
     run.calibration = fit_calibration(run.samples, cfg.matched_axes, meta={"seed": cfg.seed})
@@ -180,9 +181,27 @@ def calibration_program(
             xlabel=units[axis][0],
             ylabel=units[axis][1],
         )
-    if progress is not None:
-        progress(1.0, "fitted")
+    ctx.report(1.0, "fitted")
     return run
+
+
+def _ramp_to(
+    robot, ctx, pos: np.ndarray, quat: np.ndarray, max_trans: float = 0.03, max_rot: float = 0.06
+):
+    """Set the desired pose to (pos, quat) in increments within the rig's per-command caps
+    (one control period each, except the last, which the caller waits on)."""
+    snap = ctx.state
+    delta = tool_delta_between(snap.desired_pos, snap.desired_quat, pos, quat)
+    n = int(
+        np.ceil(
+            max(np.linalg.norm(delta[:3]) / max_trans, np.linalg.norm(delta[3:]) / max_rot, 1.0)
+        )
+    )
+    for i in range(1, n):
+        p, q = compose_tool_delta(snap.desired_pos, snap.desired_quat, delta * (i / n))
+        robot.set_desired_pose(p, q)
+        yield
+    robot.set_desired_pose(pos, quat)
 
 
 def store_calibration(store, run: CalibrationRun, accept: bool) -> int:

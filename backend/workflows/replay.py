@@ -16,15 +16,14 @@ recorded as the label of the step it happened at. Where it comes from:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from backend.workflows.calibration import Calibration
 from backend.workflows.force_matching import matched_poses
-from backend.workflows.session import Observation, Program, Recorder, SensorSession
-from sim.tasks import get_task, judge
+from backend.workflows.headless import judge_snapshots, pose7, wrench4
 from sim.transforms import tool_delta_between
 
 LabelSource = Literal["operator", "copy", "first_contact", "tactile", "visual"]
@@ -73,7 +72,7 @@ class ReplayResult:
     outcome: str
     reason: str | None
     switch_step: int | None
-    observations: list[Observation] = field(default_factory=list)
+    wrench: np.ndarray  # (T, 4) F~ per replayed step (zeros in visual mode)
 
 
 def switch_step_for(source: LabelSource, raw: RawDemo, copied: int | None = None) -> int | None:
@@ -91,60 +90,88 @@ def switch_step_for(source: LabelSource, raw: RawDemo, copied: int | None = None
 
 
 def replay_program(
-    session: SensorSession,
-    recorder: Recorder,
+    robot,
+    ctx,
     raw: RawDemo,
     *,
     calibration: Calibration | None = None,
+    calibration_id: int | None = None,
     labels: LabelSource = "first_contact",
     switch_at: int | None = None,
     operator_switch: Callable[[int], bool] | None = None,
-) -> Program:
-    """Replay ``raw`` (with force matching when ``calibration`` is given); returns a
-    :class:`ReplayResult`. ``switch_at`` is the switch step for ``copy``/``first_contact``
-    (see :func:`switch_step_for`); ``operator_switch(step)`` is polled for ``operator``."""
-    robot = session.robot
-    spec = get_task(raw.task)
+):
+    """Rig program: replay ``raw`` (force-matched when ``calibration`` is given) and
+    record it as a replay of it; returns a :class:`ReplayResult`.
+
+    ``switch_at`` is the switch step for ``copy``/``first_contact`` (see
+    :func:`switch_step_for`); ``operator_switch(step)`` is polled each step for
+    ``operator`` and the switch lands on the step it returned True at."""
+    if labels not in LABEL_SOURCES:
+        raise ValueError(f"unknown label source {labels!r}; valid: {', '.join(LABEL_SOURCES)}")
     poses = (
         matched_poses(calibration, raw.poses, raw.wrench) if calibration is not None else raw.poses
     )
     robot.move_to_joints(raw.start_joints, task=raw.task)
+    at_start = robot.state()
+    # a no-contact tactile reference first: the switch back to tactile happens at contact
+    robot.set_sts_mode("tactile")
+    ctx.reset_sts_reference()
+    yield
+    ctx.hold_sts_reference()
     mode = "tactile" if labels == "tactile" else "visual"
-    session.restart(mode)
-    start = session.observe()
-    recorder.begin(start)
-    prev = start.desired
-    history: list[dict] = []
+    robot.set_sts_mode(mode)
+    start = ctx.state
+    ep = ctx.begin_episode(
+        kind="replay",
+        task=raw.task,
+        parent_id=raw.episode_id,
+        seed=raw.seed,
+        start_joints=at_start.q,
+        start_tool_pose=np.concatenate([at_start.tool_pos, at_start.tool_quat]),
+        calibration_id=calibration_id,
+        settings=replay_settings(
+            calibration_id if calibration is not None else None,
+            calibration.matched_axes if calibration is not None else (),
+            labels,
+        ),
+    )
+    prev = pose7(start)
+    truths: list[dict] = []
+    wrench: list[np.ndarray] = []
     outcome, reason = "unknown", None
     switched: int | None = None
-    recorded: list[Observation] = []
-    for t, pose in enumerate(poses):
-        if mode == "visual" and labels not in ("visual", "tactile"):
-            due = (
-                operator_switch(t)
-                if (labels == "operator" and operator_switch is not None)
-                else switch_at == t
-            )
-            if due:
-                session.set_mode("tactile")
-                mode, switched = "tactile", t
-        robot.set_desired_pose(pose[:3], pose[3:])
-        action = tool_delta_between(prev[:3], prev[3:], pose[:3], pose[3:])
-        prev = pose
-        obs = session.step()
-        yield
-        recorder.add(obs, action=action, mode_label=mode)
-        recorded.append(obs)
-        if obs.state.truth is not None:
-            history.append({**obs.state.truth, "contact": obs.state.truth["handle_contact"]})
-            verdict = judge(spec, history, final=t == len(poses) - 1)
-            if verdict.done:
-                outcome, reason = (
-                    ("success", None) if verdict.success else ("failure", verdict.reason)
+    try:
+        for t, pose in enumerate(poses):
+            if mode == "visual" and labels not in ("visual", "tactile"):
+                due = (
+                    operator_switch(t)
+                    if (labels == "operator" and operator_switch is not None)
+                    else switch_at == t
                 )
-                break
-    recorder.finish(outcome, reason)
-    return ReplayResult(recorder.episode_id, outcome, reason, switched, recorded)
+                if due:
+                    robot.set_sts_mode("tactile")
+                    mode, switched = "tactile", t
+            robot.set_desired_pose(pose[:3], pose[3:])
+            ctx.set_step(
+                action=tool_delta_between(prev[:3], prev[3:], pose[:3], pose[3:]), mode_label=mode
+            )
+            prev = pose
+            yield
+            snap = ctx.state
+            wrench.append(wrench4(snap))
+            ctx.report((t + 1) / len(poses), f"replaying step {t + 1} of {len(poses)}")
+            if snap.truth is not None:
+                truths.append(snap.truth)
+                verdict = judge_snapshots(raw.task, truths, final=t == len(poses) - 1)
+                if verdict.done:
+                    outcome, reason = (
+                        ("success", None) if verdict.success else ("failure", verdict.reason)
+                    )
+                    break
+    finally:
+        ctx.release_sts_reference()
+    ctx.finish_episode(outcome=outcome, failure_reason=reason)
+    return ReplayResult(ep.id, outcome, reason, switched, np.array(wrench).reshape(-1, 4))
 
 
 def replay_settings(calibration_id: int | None, matched_axes: Sequence[str], labels: str) -> dict:

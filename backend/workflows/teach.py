@@ -1,16 +1,15 @@
 """Kinesthetic teaching: freedrive, the STS in tactile mode, recording at 10 Hz.
 
 Recording starts once the tool has moved ``start_threshold`` from where teaching began
-(the paper says 0.5 mm; the released system uses 5 mm, our default); the joints at the
-first recorded step are stored as the episode's start joints, which replays start from.
-Each step stores the measured pose, the desired pose (in freedrive the controller's
-carrot follows nothing, so it is the measured pose), the tool-frame delta from the
-previous step's pose (the raw "action"), F~ and the contact flag, both images and, on
-the twin, the ground truth.
+(the paper says 0.5 mm; the released system uses 5 mm, our default); the joints at that
+moment are the episode's start joints, which replays start from. The rig records each
+step: measured and desired pose, F~, the contact flag, both images, mode label
+``tactile`` and, on the twin, the ground truth. A raw demo's step has no commanded
+action (nobody commands the limp arm); replays derive theirs from the poses.
 
 Who moves the arm: on hardware a person; on the twin a hand target that pulls the wrist
-through a spring, set each step by ``hand`` (the UI's dragged handle, an API call, or the
-scripted :class:`sim.demonstrator.VirtualHuman`).
+through a spring, set each period by ``hand`` (the UI's dragged handle, an API call, or
+the scripted :class:`sim.demonstrator.VirtualHuman` through :class:`ScriptedHand`).
 """
 
 from __future__ import annotations
@@ -20,9 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backend.workflows.session import Observation, Program, Recorder, SensorSession
-from sim.tasks import MAX_STEPS, get_task, judge
-from sim.transforms import tool_delta_between
+from backend.workflows.headless import judge_snapshots, pose7
+from sim.tasks import MAX_STEPS, get_task
 from studio.configs import ConfigError
 
 
@@ -44,74 +42,80 @@ class TeachResult:
     steps: int
     outcome: str  # success / failure / unknown (hardware: the operator decides)
     reason: str | None
-    observations: list[Observation]
 
 
 def teach_program(
-    session: SensorSession,
-    recorder: Recorder,
+    robot,
+    ctx,
+    task: str,
     *,
-    hand: Callable[[Observation | None], tuple[np.ndarray, np.ndarray] | None] | None = None,
+    seed: int | None = None,
+    hand: Callable[[object], tuple[np.ndarray, np.ndarray] | None] | None = None,
     stop: Callable[[], bool] | None = None,
     settings: TeachSettings = TeachSettings(),
-) -> Program:
-    """Teach one raw demo of ``recorder.task``; the robot must already be at the start.
+):
+    """Rig program: teach one raw demo of ``task`` from where the arm is now.
 
-    ``hand(last_obs)`` returns the twin's hand target for the coming step (or None to let
-    go); ``stop()`` ends the demo early (the operator's Stop)."""
-    robot = session.robot
-    spec = get_task(recorder.task)
+    ``hand(snapshot)`` gives the twin's hand target for the coming period (None lets go);
+    ``stop()`` ends the demo (the operator's Stop). On the twin the demo ends by itself
+    when the task is judged done (and the scripted hand has let go)."""
+    spec = get_task(task)
     robot.set_freedrive(True)
-    session.restart("tactile")
-    origin = session.observe()
-    last: Observation | None = origin
-    recorded: list[Observation] = []
-    history: list[dict] = []
+    robot.set_sts_mode("tactile")
+    ctx.reset_sts_reference()
+    yield
+    origin = ctx.state
+    truths: list[dict] = []
+    steps, waited = 0, 0
     outcome, reason = "unknown", None
-    waited = 0
+    episode_id = None
     try:
-        while len(recorded) < settings.max_steps and waited < 10 * settings.max_steps:
+        while steps < settings.max_steps and waited < 10 * settings.max_steps:
             if stop is not None and stop():
                 break
             if hand is not None:
-                target = hand(last)
+                target = hand(ctx.state)
                 robot.set_hand_target(*(target if target is not None else (None,)))
-            obs = session.step()
+            if episode_id is not None:
+                ctx.set_step(mode_label="tactile")
             yield
-            if not recorded:
-                moved = float(np.linalg.norm(obs.state.tool_pos - origin.state.tool_pos))
-                if moved < settings.start_threshold:
+            snap = ctx.state
+            if episode_id is None:
+                if (
+                    float(np.linalg.norm(snap.tool_pos - origin.tool_pos))
+                    < settings.start_threshold
+                ):
                     waited += 1
-                    last = obs
                     continue
-                recorder.begin(obs)
-                action = np.zeros(6)
-            else:
-                prev = recorded[-1].state
-                action = tool_delta_between(
-                    prev.tool_pos, prev.tool_quat, obs.state.tool_pos, obs.state.tool_quat
-                )
-            recorder.add(obs, action=action, mode_label="tactile")
-            recorded.append(obs)
-            last = obs
-            if obs.state.truth is not None and outcome == "unknown":
-                history.append({**obs.state.truth, "contact": obs.state.truth["handle_contact"]})
-                verdict = judge(spec, history, final=len(recorded) >= settings.max_steps)
+                episode_id = ctx.begin_episode(
+                    kind="raw",
+                    task=task,
+                    seed=seed,
+                    start_joints=snap.q,
+                    start_tool_pose=pose7(snap),
+                    settings={"start_threshold": settings.start_threshold, "sts_mode": "tactile"},
+                ).id
+                continue
+            steps += 1
+            ctx.report(steps / settings.max_steps, f"teaching: {steps} steps")
+            if snap.truth is not None and outcome == "unknown":
+                truths.append(snap.truth)
+                verdict = judge_snapshots(task, truths, final=steps >= settings.max_steps)
                 if verdict.done:
                     outcome, reason = (
                         ("success", None) if verdict.success else ("failure", verdict.reason)
                     )
-            if outcome == "failure":
-                break
-            if outcome == "success" and (spec.goal == "close" or _finished(hand)):
+            if outcome == "failure" or (
+                outcome == "success" and (spec.goal == "close" or _finished(hand))
+            ):
                 break
     finally:
         if hand is not None:
             robot.set_hand_target(None)
         robot.set_freedrive(False)
-    if recorded:
-        recorder.finish(outcome, reason)
-    return TeachResult(recorder.episode_id, len(recorded), outcome, reason, recorded)
+    if episode_id is not None:
+        ctx.finish_episode(outcome=outcome, failure_reason=reason)
+    return TeachResult(episode_id, steps, outcome, reason)
 
 
 def _finished(hand) -> bool:
@@ -130,7 +134,7 @@ class ScriptedHand:
         self.human.start(twin, task, seed)
         self.release_steps = 0
 
-    def __call__(self, _obs: Observation | None) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, _snap) -> tuple[np.ndarray, np.ndarray]:
         if self.human.phase == "release":
             self.release_steps += 1
         return self.human.target(self.twin)
