@@ -2,12 +2,14 @@
 
 Each seed's run is registered in the store's models table and its checkpoint written under
 ``<data>/models/...`` (see :mod:`models.run_training`). For training from the browser the
-studio starts :mod:`models.train_job` instead; both do the same work.
+studio starts :mod:`models.train_job` instead; both do the same work. Ctrl-C stops at the
+next step phase and saves a checkpoint that ``--resume`` continues.
 """
 
 from __future__ import annotations
 
 import logging
+import signal
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,18 +97,33 @@ def _progress(p: Progress) -> None:
 
 def run(config: TrainConfig) -> int:
     data_dir = Path(config.data) if config.data else default_data_dir()
+    interrupted: list[int] = []
+
+    def on_sigint(signum: int, _frame: object) -> None:
+        interrupted.append(signum)  # stop at the next step phase and save a checkpoint
+
     rows = []
-    with st.Store.open_in(data_dir) as store:
-        for request in config.requests():
-            try:
-                outcome = train_from_store(store, data_dir, request, progress=_progress)
-            except TrainingCancelled as exc:
-                print(f"seed {request.seed}: {exc}")
-                return 130
-            except ModelsError as exc:
-                raise ConfigError(str(exc)) from None
-            r = outcome.result
-            rows.append((request.seed, outcome.model.id, r.step, r.final_loss, r.checkpoint))
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        with st.Store.open_in(data_dir) as store:
+            for request in config.requests():
+                try:
+                    outcome = train_from_store(
+                        store,
+                        data_dir,
+                        request,
+                        progress=_progress,
+                        should_stop=lambda: bool(interrupted),
+                    )
+                except TrainingCancelled as exc:
+                    print(f"seed {request.seed}: {exc}; rerun with --resume to continue")
+                    return 130
+                except ModelsError as exc:
+                    raise ConfigError(str(exc)) from None
+                r = outcome.result
+                rows.append((request.seed, outcome.model.id, r.step, r.final_loss, r.checkpoint))
+    finally:
+        signal.signal(signal.SIGINT, previous)
     print(f"{'seed':>4}  {'model':>5}  {'steps':>6}  {'final loss':>10}  checkpoint")
     for seed, model_id, steps, loss, path in rows:
         print(f"{seed:>4}  {model_id:>5}  {steps:>6}  {loss:>10.4g}  {path}")

@@ -4,7 +4,8 @@ The job config (JSON object in the store's jobs table) has the keys of :class:`T
 ``dataset`` (name), ``observations`` (list of keys, a comma list or a named set),
 ``profile`` (name), ``seed``, optional ``max_episodes`` (first N episodes), ``steps``
 (override; the lr is then halved at half of it), ``weights_path`` (ImageNet file),
-``resume`` (continue this run's own checkpoint if it exists: CLI runs), ``resume_from_job``
+``resume`` (continue the newest checkpoint of the same dataset, observations, profile and
+seed, if any: CLI runs), ``resume_from_job``
 (continue the checkpoint of an earlier, e.g. cancelled, job with the same dataset,
 observations, profile and seed), ``device`` (``auto``: CUDA when available, else CPU).
 """

@@ -1,7 +1,8 @@
 """Train one policy on a store dataset and register it: shared by the CLI and the job.
 
 Files go under the data folder: ``models/<dataset>/<observation keys joined by +>/
-<profile>-seed<seed>[-job<id>]/checkpoint.pt``. The store gets a models row (dataset,
+<profile>-seed<seed>[-job<id>][-<n>]/checkpoint.pt``; a new run (or a resumed one) always gets
+a folder of its own, so a registered model's checkpoint never changes. The store gets a models row (dataset,
 observation set, profile, seed, calibration of the dataset, checkpoint path, metrics).
 """
 
@@ -18,7 +19,7 @@ from backend.store import models as store_models
 from backend.store.records import Model
 from models.dataset import build_dataset
 from models.episodes import EpisodeRecord
-from models.errors import TrainingCancelled
+from models.errors import CheckpointError, TrainingCancelled
 from models.request import TrainRequest
 from models.store_data import dataset_info, iter_episodes
 from models.trainer import Progress, Trainer, TrainResult
@@ -39,6 +40,30 @@ def run_dir(data_dir: Path, request: TrainRequest, job_id: int | None = None) ->
     return resolve_inside(
         Path(data_dir), "models", request.dataset, "+".join(request.observations), leaf
     )
+
+
+def _numbered(base: Path) -> list[Path]:
+    """``base``, ``base-2``, ``base-3``, ... as far as they exist (created in that order)."""
+    out, n = [base], 2
+    while (candidate := base.with_name(f"{base.name}-{n}")).exists():
+        out.append(candidate)
+        n += 1
+    return out
+
+
+def fresh_run_dir(base: Path) -> Path:
+    """The first of ``base``, ``base-2``, ... without a checkpoint: a run never overwrites
+    another run's files (a registered model's checkpoint never changes)."""
+    for candidate in _numbered(base):
+        if not (candidate / CHECKPOINT_NAME).exists():
+            return candidate
+    return base.with_name(f"{base.name}-{len(_numbered(base)) + 1}")
+
+
+def latest_checkpoint(base: Path) -> Path | None:
+    """The newest checkpoint among ``base``, ``base-2``, ... (None if there is none)."""
+    found = [d / CHECKPOINT_NAME for d in _numbered(base) if (d / CHECKPOINT_NAME).exists()]
+    return found[-1] if found else None
 
 
 def _stoppable(
@@ -71,7 +96,20 @@ def train_from_store(
         max_episodes=request.max_episodes,
         name=f"dataset {request.dataset!r}",
     )
-    out = run_dir(data_dir, request, job_id)
+    base = run_dir(data_dir, request, job_id)
+    source = None
+    if request.resume_from_job is not None:
+        source = latest_checkpoint(run_dir(data_dir, request, request.resume_from_job))
+        if source is None:
+            raise CheckpointError(
+                f"job {request.resume_from_job} left no checkpoint for {request.dataset!r}, "
+                f"{request.observation_set}, {request.profile}, seed {request.seed}"
+            )
+    elif request.resume:
+        source = latest_checkpoint(base)
+        if source is None:
+            log.info("nothing to resume in %s; starting fresh", base)
+    out = fresh_run_dir(base)
     trainer = Trainer(
         data,
         profile,
@@ -86,10 +124,8 @@ def train_from_store(
         },
         device=request.device,
     )
-    if request.resume_from_job is not None:
-        trainer.resume(run_dir(data_dir, request, request.resume_from_job) / CHECKPOINT_NAME)
-    elif request.resume and trainer.checkpoint_path.exists():
-        trainer.resume()
+    if source is not None:
+        trainer.resume(source)  # continues into a new folder: the source stays as it was
     log.info(
         "training %s on %r (%d samples, %s) with %s seed %d for %d steps -> %s",
         ",".join(request.observations),

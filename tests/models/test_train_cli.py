@@ -84,3 +84,39 @@ def test_bench_train_prints_one_json_object_last(capsys):
     assert "samples/s" in lines[1]
     result = json.loads(lines[-1])
     assert set(result["profiles"]["cpu-small"]) == {"samples_per_s", "loader_share", "inference_ms"}
+
+
+def test_reruns_never_overwrite_and_resume_continues_a_stopped_run(data_dir):
+    from models.checkpoint import load_checkpoint
+    from models.errors import TrainingCancelled
+    from models.request import TrainRequest
+    from models.run_training import train_from_store
+
+    args = [
+        "train",
+        "tactile-only",
+        "--observations",
+        "sts_rgb",
+        "--steps",
+        "3",
+        "--data",
+        str(data_dir),
+    ]
+    assert main(args) == 0 and main(args) == 0
+    with st.Store.open_in(data_dir) as s:
+        first, second = sorted(models.list_models(s), key=lambda m: m.id)
+        assert first.checkpoint_path != second.checkpoint_path
+        request = TrainRequest("tactile-only", ("sts_rgb",), seed=4, steps=6)
+        done = []  # progress comes after the first step: stop right there
+        with pytest.raises(TrainingCancelled, match="at step 1"):
+            train_from_store(
+                s, data_dir, request, progress=done.append, should_stop=lambda: bool(done)
+            )
+    assert (
+        main([*args[:-2], "--steps", "6", "--seeds", "4", "--resume", "--data", str(data_dir)]) == 0
+    )
+    with st.Store.open_in(data_dir) as s:
+        resumed = [m for m in models.list_models(s) if m.seed == 4]
+    (model,) = resumed
+    ckpt = load_checkpoint(model.checkpoint_path)
+    assert ckpt.step == 6 and ckpt.metadata["loss_curve"][0][0] == 1  # the stopped run's curve
