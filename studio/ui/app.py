@@ -74,6 +74,8 @@ class UiApp:
         self.server = viser.ViserServer(host=self.host, port=self.port, verbose=False)
         self.server.gui.configure_theme(dark_mode=False, show_logo=False)
         self.server.scene.set_up_direction("+z")
+        self.server.initial_camera.position = (-0.9, -1.5, 1.4)
+        self.server.initial_camera.look_at = (0.45, 0.0, 0.45)
         self.live = LivePanel(self.server.gui)
         try:
             self.arm = ArmView(self.server.scene)
