@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import os
 import socket
+import threading
 import urllib.request
 from pathlib import Path
 
@@ -36,16 +37,34 @@ def _cached_files() -> list[Path]:
     return sorted(hub_checkpoint_dir().glob("resnet18-*.pth"))
 
 
+def _reachable(url: str, timeout_s: float) -> bool:
+    """True if a HEAD request to ``url`` answers within ``timeout_s`` (DNS included: it runs in
+    a daemon thread, since socket timeouts do not bound name resolution)."""
+    result: list[bool] = []
+
+    def probe() -> None:
+        try:
+            req = urllib.request.Request(url, method="HEAD")
+            urllib.request.urlopen(req, timeout=timeout_s).close()
+            result.append(True)
+        except Exception as exc:  # offline, DNS failure, proxy, timeout: all "not available"
+            log.info("ImageNet weights not downloadable (%s: %s)", type(exc).__name__, exc)
+
+    thread = threading.Thread(target=probe, daemon=True, name="imagenet-probe")
+    thread.start()
+    thread.join(timeout_s)
+    return bool(result)
+
+
 def _download() -> dict[str, torch.Tensor] | None:
-    if os.environ.get("STS_STUDIO_OFFLINE"):
+    if os.environ.get("STS_STUDIO_OFFLINE") or not _reachable(RESNET18_URL, DOWNLOAD_TIMEOUT_S):
         return None
     previous = socket.getdefaulttimeout()
     try:
         socket.setdefaulttimeout(DOWNLOAD_TIMEOUT_S)
-        urllib.request.urlopen(urllib.request.Request(RESNET18_URL, method="HEAD")).close()
         return torch.hub.load_state_dict_from_url(RESNET18_URL, progress=False, map_location="cpu")
-    except Exception as exc:  # offline, DNS failure, proxy, timeout: all mean "not available"
-        log.info("ImageNet weights not downloadable (%s: %s)", type(exc).__name__, exc)
+    except Exception as exc:
+        log.warning("downloading ImageNet weights failed (%s: %s)", type(exc).__name__, exc)
         return None
     finally:
         socket.setdefaulttimeout(previous)
