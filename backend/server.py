@@ -132,8 +132,11 @@ class ServerThread:
     def __init__(self, studio: Studio, api: Any, *, log_level: str = "warning") -> None:
         from backend.api.app import create_app
 
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        # proto IPPROTO_TCP: asyncio sets TCP_NODELAY on accepted connections only for
+        # such sockets; without it Nagle + delayed ACKs add ~40 ms to every request
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM, socket.IPPROTO_TCP)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._sock.bind((api.host, api.port))
         self.port = self._sock.getsockname()[1]
         self.host = api.host

@@ -8,8 +8,11 @@ validation errors keep FastAPI's 422 body (a list of what failed where).
 from __future__ import annotations
 
 import logging
+import math
+from typing import Any
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from backend import store as st
@@ -65,6 +68,27 @@ def _handler(status: int):
     return handle
 
 
+def _plain(value: Any) -> Any:
+    """JSON-safe copy of a validation error's details (echoed inputs may hold inf, NaN or
+    bytes that are not UTF-8; they must not turn a 422 into a 500)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, bytes | bytearray):
+        return bytes(value[:200]).decode("utf-8", "replace")
+    if value is None or isinstance(value, str | int | float | bool):
+        return value
+    return str(value)
+
+
+async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    return JSONResponse({"detail": _plain(exc.errors())}, status_code=422)
+
+
 def install_error_handlers(app: FastAPI) -> None:
     for exc_class, status in STATUS.items():
         app.add_exception_handler(exc_class, _handler(status))
+    app.add_exception_handler(RequestValidationError, _validation_error)

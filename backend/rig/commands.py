@@ -97,6 +97,10 @@ def abort_recording(core: RigCore, client: str | None, *, reason: str) -> Any:
     return core.recorder.abort(reason)
 
 
+def robot_state(core: RigCore, client: str | None) -> Any:
+    return core.robot.state()
+
+
 def start_program(core: RigCore, client: str | None, **kwargs: Any) -> Any:
     return core.start_program(**kwargs)
 
@@ -114,4 +118,5 @@ COMMANDS: dict[str, CommandSpec] = {
     "stop_recording": CommandSpec(stop_recording, verb="stop recording"),
     "abort_recording": CommandSpec(abort_recording, verb="abort the recording"),
     "start_program": CommandSpec(start_program, exclusive=True, verb="start a program"),
+    "robot_state": CommandSpec(robot_state, motion=False),
 }

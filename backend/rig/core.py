@@ -103,9 +103,12 @@ class RigCore:
                 self.stop_motion(f"control lease of {ev.client_id!r} {ev.kind}")
         self._advance_program()
         state = self._step_backend()
+        faulted = self.fault is not None
         if state.extra.get("fault") and self.fault is None:
             self.set_fault(str(state.extra["fault"]), "robot")
         self._monitor(state)
+        if self.fault is not None and not faulted:  # show the hold in this very snapshot
+            state = self._refresh_commanded(state)
         reading = self.tactile.update(state.sts_mode, state.sts_rgb)
         snap = self._snapshot(state, reading, 0.0)
         fields = self.program.ctx.take_step_fields() if self.program else {}
@@ -149,6 +152,18 @@ class RigCore:
         except Exception:
             assert self._last_state is not None
             return self._last_state
+
+    def _refresh_commanded(self, state: RobotState) -> RobotState:
+        try:
+            now = self.backend.state()
+        except Exception:
+            return state
+        return dataclasses.replace(
+            state,
+            freedrive=now.freedrive,
+            desired_pos=now.desired_pos,
+            desired_quat=now.desired_quat,
+        )
 
     def _monitor(self, state: RobotState) -> None:
         if self._box_suspended and self.limits.inside_box(state.tool_pos):

@@ -77,8 +77,8 @@ class GuardedRobot:
         current desired pose."""
         p = self.limits.vector("pos", pos, 3, "x, y, z in m")
         q = self.limits.quaternion(quat)
-        self.limits.check_position(p)
         s = self.backend.state()
+        self.limits.check_position(p, current=s.desired_pos)
         self.limits.check_pose_jump(p, q, s.desired_pos, s.desired_quat)
         self.backend.set_desired_pose(p, q)
 

@@ -150,6 +150,13 @@ class Lease:
             self._holder,
         )
 
+    def extend(self, client_id: str | None) -> None:
+        """Restart the holder's ttl after a long command (time the rig spent on the holder's
+        command does not count against its heartbeat); no effect for anyone else."""
+        with self._lock:
+            if client_id is not None and self._holder == client_id:
+                self._deadline = self._clock() + self.ttl_s
+
     def holds(self, client_id: str | None) -> bool:
         with self._lock:
             self._expire(self._clock())

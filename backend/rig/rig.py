@@ -22,7 +22,7 @@ from backend.rig.commands import COMMANDS
 from backend.rig.core import RigCore, RigFaulted, StepHook
 from backend.rig.lease import Lease
 from backend.rig.programs import ProgramHandle
-from backend.rig.robot import RobotBackend
+from backend.rig.robot import RobotBackend, RobotState
 from backend.rig.safety import SafetyLimits
 from backend.rig.snapshot import Snapshot, SnapshotHub
 from backend.rig.tactile import TactileChannel
@@ -42,15 +42,23 @@ class RigTimeout(TimeoutError):
 @dataclass(frozen=True)
 class RigConfig:
     """realtime: pace the loop at the backend's control rate (10 Hz); False steps as fast
-    as possible (headless runs, tests). lease_ttl_s: deadman timeout. images: put camera
-    images in snapshots (and recordings). command_timeout_s: default for :meth:`Rig.call`."""
+    as possible (headless runs, tests). speed: with realtime, run this many times faster
+    than real time (tests). lease_ttl_s: deadman timeout. images: put camera images in
+    snapshots (and recordings). command_timeout_s: default for :meth:`Rig.call`."""
 
     realtime: bool = True
+    speed: float = 1.0
     lease_ttl_s: float = 3.0
     limits: SafetyLimits = field(default_factory=SafetyLimits)
     sts: StsConfig | None = None
     images: bool = True
     command_timeout_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        if not self.speed > 0:
+            raise ValueError(f"speed must be > 0 (times real time), got {self.speed}")
+        if not self.lease_ttl_s > 0:
+            raise ValueError(f"lease_ttl_s must be > 0 s, got {self.lease_ttl_s}")
 
 
 @dataclass
@@ -160,12 +168,13 @@ class Rig:
         )
         try:
             deadline = time.monotonic()
+            wall_period = core.period_s / self.config.speed
             while not self._stopping.is_set():
                 if self.config.realtime:
-                    deadline += core.period_s
+                    deadline += wall_period
                     self._drain(core, deadline)
                     now = time.monotonic()
-                    if now > deadline + core.period_s:  # fell behind: do not try to catch up
+                    if now > deadline + wall_period:  # fell behind: do not try to catch up
                         self.overruns += 1
                         deadline = now
                 else:
@@ -225,9 +234,14 @@ class Rig:
                     f"program {core.program.handle.name!r} is running and owns the arm; "
                     "cancel it first"
                 )
-            cmd.future.set_result(spec.fn(core, cmd.client, **cmd.kwargs))
+            result = spec.fn(core, cmd.client, **cmd.kwargs)
         except BaseException as exc:
             cmd.future.set_exception(exc)
+        else:
+            cmd.future.set_result(result)
+        finally:
+            if COMMANDS.get(cmd.name, COMMANDS["robot_state"]).motion:
+                self.lease.extend(cmd.client)
 
     def _fail_pending(self) -> None:
         while True:
@@ -336,6 +350,10 @@ class Rig:
         if snap is None:
             raise RigNotRunning("the rig has not published a snapshot yet; start it first")
         return snap
+
+    def robot_state(self) -> RobotState:
+        """The backend's state right now (no images), read in the rig thread."""
+        return self.call("robot_state")
 
     def wait_ticks(self, n: int, timeout: float = 30.0) -> Snapshot:
         """Block until ``n`` more snapshots were published; return the last."""

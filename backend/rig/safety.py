@@ -88,9 +88,20 @@ class SafetyLimits:
         return q / norm
 
     # ------------------------------------------------------------ command checks
-    def check_position(self, pos: np.ndarray, what: str = "desired position") -> None:
+    def box_distance(self, pos: np.ndarray) -> float:
+        """How far (m) ``pos`` is outside the workspace box (0 inside)."""
         lo, hi = np.asarray(self.box_lower), np.asarray(self.box_upper)
-        if np.any(pos < lo) or np.any(pos > hi):
+        return float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - pos, pos - hi))))
+
+    def check_position(
+        self, pos: np.ndarray, what: str = "desired position", current: np.ndarray | None = None
+    ) -> None:
+        """Refuse ``pos`` outside the box, unless it is closer to the box than ``current``
+        (the present desired position): after a fault outside, moves back are allowed."""
+        outside = self.box_distance(pos)
+        if outside > 0.0:
+            if current is not None and outside < self.box_distance(current) - 1e-9:
+                return
             raise SafetyError(
                 f"{what} {np.round(pos, 4).tolist()} m is outside the workspace box "
                 f"({self.describe_box()}); the arm holds"
@@ -134,7 +145,7 @@ class SafetyLimits:
         self, delta: np.ndarray, cur_pos: np.ndarray, cur_quat: np.ndarray
     ) -> None:
         pos, _ = compose_tool_delta(cur_pos, cur_quat, delta)
-        self.check_position(pos, "the action's target position")
+        self.check_position(pos, "the action's target position", current=cur_pos)
 
     def check_joints(self, q: object) -> np.ndarray:
         n = len(self.joint_lower)

@@ -14,11 +14,12 @@ import numpy as np
 
 from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
 from sim.tasks import TASKS, get_task
+from sim.transforms import compose_tool_delta
 from tests.fakes.sts_images import FakeSts
 
 HOME_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 HOME_POS = np.array([0.46, 0.0, 0.40])
-HOME_QUAT = np.array([0.0, 0.7071068, -0.7071068, 0.0])
+HOME_QUAT = np.array([0.0, 0.7071068, -0.7071068, 0.0])  # tool +z points down (world -z)
 #: nominal start positions (m) per task on this fake rig
 TASK_POS = {name: HOME_POS + np.array([0.1 * i, -0.05 * i, 0.0]) for i, name in enumerate(TASKS)}
 
@@ -91,8 +92,8 @@ class FakePanda(RobotBackend):
     def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:
         self._check()
         self.commands.append(("apply_action", np.asarray(delta).tolist()))
-        # the rig has capped and checked it already; a tool-frame translation only
-        self.dpos = self.dpos + np.asarray(delta[:3], float)
+        # the rig has capped and checked it already
+        self.dpos, self.dquat = compose_tool_delta(self.dpos, self.dquat, np.asarray(delta, float))
         return np.asarray(delta, float)
 
     def set_sts_mode(self, mode: StsMode) -> None:

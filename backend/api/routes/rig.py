@@ -49,9 +49,15 @@ def _out(result: dict[str, Any]) -> CommandOut:
 def get_state(
     rig: RigDep,
     images: Literal["none", "jpeg", "png"] = Query("none", description="embed images as base64"),
+    fresh: bool = Query(
+        False, description="wait for the next snapshot (one that reflects earlier commands)"
+    ),
 ) -> dict[str, Any]:
     """The latest snapshot (10 Hz). For a live feed use the WebSocket ``/rig/stream``."""
-    return rig.latest.to_json(images)
+    snap = rig.latest
+    if fresh:
+        snap = rig.hub.wait_newer(snap.seq, timeout=5.0) or snap
+    return snap.to_json(images)
 
 
 @router.get(

@@ -1,0 +1,132 @@
+"""The live rig through HTTP and the WebSocket, on the twin: the stream rate, the lease
+between two clients, the deadman, and refused commands that change nothing."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+
+import pytest
+from api_helpers import Served, served
+from websockets.sync.client import connect
+
+A, B = {"X-Client-Id": "alice"}, {"X-Client-Id": "bob"}
+
+
+@pytest.fixture(scope="module")
+def s(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
+    with served(tmp_path_factory.mktemp("rig"), robot="twin", lease_ttl_s=1.0) as srv:
+        yield srv
+
+
+@pytest.fixture
+def alice(s: Served) -> Iterator[None]:
+    assert s.http.post("/rig/lease", headers=A).status_code == 200
+    yield
+    s.http.delete("/rig/lease", headers=A)
+
+
+def test_stream_delivers_ten_snapshots_a_second_with_images(s: Served) -> None:
+    url = s.url.replace("http://", "ws://") + "/rig/stream?images=jpeg"
+    with connect(url) as ws:
+        first = json.loads(ws.recv(timeout=5))
+        assert first["images"]["wrist"]["media_type"] == "image/jpeg"
+        t0, seqs = time.monotonic(), [first["seq"]]
+        while time.monotonic() - t0 < 2.0:
+            seqs.append(json.loads(ws.recv(timeout=5))["seq"])
+        elapsed = time.monotonic() - t0
+    rate = (len(seqs) - 1) / elapsed
+    assert rate >= 9.0, f"{rate:.1f} snapshots/s"
+    assert seqs == sorted(set(seqs))  # every message is a newer snapshot
+
+
+def test_two_clients_are_serialised_by_the_lease(s: Served, alice: None) -> None:
+    r = s.http.post("/rig/action", json={"delta": [0, 0, -0.005, 0, 0, 0]}, headers=A)
+    assert r.status_code == 200, r.text
+    before = s.http.get("/rig/state", params={"fresh": True}).json()["desired_pos"]
+    r = s.http.post("/rig/action", json={"delta": [0, 0, -0.005, 0, 0, 0]}, headers=B)
+    assert (
+        r.status_code == 423 and "'alice'" in r.json()["detail"] and r.json()["holder"] == "alice"
+    )
+    assert s.http.post("/rig/lease", headers=B).status_code == 423
+    assert s.http.get("/rig/state", params={"fresh": True}).json()["desired_pos"] == pytest.approx(
+        before, abs=1e-9
+    )
+    assert s.http.delete("/rig/lease", headers=A).status_code == 200
+    r = s.http.post("/rig/action", json={"delta": [0] * 6}, headers=B)
+    assert r.status_code == 409 and "acquire" in r.json()["detail"]
+    assert s.http.post("/rig/lease", headers=B).json()["holder"] == "bob"
+    assert s.http.post("/rig/action", json={"delta": [0] * 6}, headers=B).status_code == 200
+    assert s.http.delete("/rig/lease", headers=B).status_code == 200
+
+
+def test_deadman_stops_freedrive_when_the_holder_goes_quiet(s: Served) -> None:
+    s.http.post("/rig/lease", headers=A)
+    assert s.http.post("/rig/freedrive", json={"on": True}, headers=A).status_code == 200
+    assert s.http.post("/rig/lease/renew", headers=A).status_code == 200
+    end = time.monotonic() + 5
+    while s.http.get("/rig/state", params={"fresh": True}).json()["lease"]["holder"] is not None:
+        assert time.monotonic() < end, "the lease did not expire"
+        time.sleep(0.05)
+    time.sleep(0.25)
+    state = s.http.get("/rig/state", params={"fresh": True}).json()
+    assert not state["freedrive"] and state["lease"]["holder"] is None
+    assert s.http.post("/rig/lease/renew", headers=A).status_code == 409
+
+
+def test_reset_and_unknown_task(s: Served, alice: None) -> None:
+    r = s.http.post("/rig/reset", json={"task": "FlatHandleOpen", "seed": 2}, headers=A)
+    assert r.status_code == 200, r.text
+    assert s.http.get("/rig/state", params={"fresh": True}).json()["task"] == "FlatHandleOpen"
+    r = s.http.post("/rig/reset", json={"task": "Fridge", "seed": 0}, headers=A)
+    assert r.status_code == 422 and "GlassKnobOpen" in r.json()["detail"]
+    tasks = [t["name"] for t in s.http.get("/tasks").json()]
+    assert "FlatHandleOpen" in tasks
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "expect"),
+    [
+        ("/rig/pose", {"pos": [3.0, 0.0, 0.5], "quat": [1, 0, 0, 0]}, "workspace box"),
+        ("/rig/pose", {"pos": [0.5, 0.0, 0.5], "quat": [0, 0, 0, 0]}, "unit norm"),
+        ("/rig/pose", {"pos": [0.5, 0.0], "quat": [1, 0, 0, 0]}, "at least 3"),
+        ("/rig/action", {"delta": [0.3, 0, 0, 0, 0, 0]}, "per-step cap"),
+        ("/rig/action", {"delta": ["a", 0, 0, 0, 0, 0]}, "number"),
+        ("/rig/action", {"delta": [0, 0, 0, 0, 0, 0], "extra": 1}, "Extra inputs"),
+        ("/rig/freedrive", {"on": "yes"}, "boolean"),
+        ("/rig/sts-mode", {"mode": "infrared"}, "visual"),
+        ("/rig/joints", {"q": [0, 0, 0, 0, 0, 0, 0]}, "joint 4"),
+        ("/rig/reset", {"task": "FlatHandleOpen", "seed": "3"}, "integer"),
+    ],
+)
+def test_refused_commands_say_why_and_change_nothing(
+    s: Served, alice: None, path: str, body: dict, expect: str
+) -> None:
+    before = s.http.get("/rig/state", params={"fresh": True}).json()
+    r = s.http.post(path, json=body, headers=A)
+    assert r.status_code == 422, r.text
+    assert expect in r.text
+    after = s.http.get("/rig/state", params={"fresh": True}).json()
+    for key in ("desired_pos", "desired_quat"):
+        assert after[key] == pytest.approx(before[key], abs=1e-9), key
+    for key in ("freedrive", "sts_mode", "task", "seed"):
+        assert after[key] == before[key], key
+
+
+def test_malformed_json_is_a_422_with_a_message(s: Served, alice: None) -> None:
+    r = s.http.post(
+        "/rig/action", content=b'{"delta": [0, 0', headers={**A, "content-type": "application/json"}
+    )
+    assert r.status_code == 422 and "JSON" in r.text
+    r = s.http.post("/rig/action", json={"delta": [0] * 6}, headers={"X-Client-Id": "../etc"})
+    assert r.status_code == 422 and "client id" in r.json()["detail"]
+    assert s.http.post("/rig/action", json={"delta": [0] * 6}).status_code == 422  # no client id
+
+
+def test_latest_image_and_state_with_images(s: Served) -> None:
+    r = s.http.get("/rig/images/sts", params={"format": "png"})
+    assert r.status_code == 200 and r.content[:4] == b"\x89PNG"
+    state = s.http.get("/rig/state", params={"images": "jpeg"}).json()
+    assert set(state["images"]) == {"sts", "wrist"}
+    assert s.http.get("/rig/images/depth").status_code == 422

@@ -1,0 +1,47 @@
+"""Fixtures of the rig tests: a rig over the hardware fake or the twin, a real store file."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:  # so ``tests.fakes`` imports however pytest is started
+    sys.path.insert(0, str(ROOT))
+
+from backend import store as st  # noqa: E402
+from backend.rig.rig import Rig, RigConfig  # noqa: E402
+from tests.fakes.fake_panda import FakePanda  # noqa: E402
+
+
+@pytest.fixture
+def store(tmp_path: Path) -> Iterator[st.Store]:
+    s = st.Store.open_in(tmp_path / "data")
+    yield s
+    s.close()
+
+
+@pytest.fixture
+def fake() -> FakePanda:
+    return FakePanda()
+
+
+@pytest.fixture
+def fake_rig(fake: FakePanda, store: st.Store) -> Iterator[Rig]:
+    """The hardware fake at 5x real time (50 Hz), lease timeout 0.5 s, images on."""
+    rig = Rig(lambda: fake, RigConfig(speed=5.0, lease_ttl_s=0.5), store=store).start()
+    yield rig
+    rig.stop()
+
+
+@pytest.fixture(scope="module")
+def twin_rig() -> Iterator[Rig]:
+    """The MuJoCo twin, rendering, at 4x real time; shared by a module's tests (no store)."""
+    from backend.rig.twin_robot import TwinRobot
+
+    rig = Rig(lambda: TwinRobot(render=True), RigConfig(speed=4.0, lease_ttl_s=5.0)).start()
+    yield rig
+    rig.stop()
