@@ -32,6 +32,7 @@ log = logging.getLogger(__name__)
 
 SERVICES: tuple[str, ...] = ("studio.ui.service:create_service",)
 JOB_LAUNCHERS: tuple[str, ...] = ("backend.jobs.launchers:JOB_LAUNCHERS",)
+_UVICORN_LEVELS = ("critical", "error", "warning", "info", "debug")
 
 
 @dataclass
@@ -121,7 +122,8 @@ def run(config: ServeConfig) -> int:
         log.info("STS Studio: API %s (docs %s/docs), data in %s", url, url, studio.data_dir)
         if config.token:
             log.info("access token required (Authorization: Bearer <token>)")
-        serve(studio, config.api)
+        level = logging.getLevelName(logging.getLogger().getEffectiveLevel()).lower()
+        serve(studio, config.api, log_level=level if level in _UVICORN_LEVELS else "info")
     except KeyboardInterrupt:
         pass
     finally:

@@ -35,7 +35,7 @@ class ApiSettings:
     def __post_init__(self) -> None:
         if not 0 <= self.port <= 65535:
             raise ValueError(f"port {self.port} is not in 0..65535")
-        if self.token is not None and len(self.token) < 8:
+        if self.token and len(self.token) < 8:
             raise ValueError("the access token must have at least 8 characters")
         if not is_loopback(self.host) and not self.token:
             raise InsecureBind(

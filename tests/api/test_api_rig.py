@@ -16,7 +16,7 @@ A, B = {"X-Client-Id": "alice"}, {"X-Client-Id": "bob"}
 
 @pytest.fixture(scope="module")
 def s(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
-    with served(tmp_path_factory.mktemp("rig"), robot="twin", lease_ttl_s=1.0) as srv:
+    with served(tmp_path_factory.mktemp("rig"), robot="twin", lease_ttl_s=2.0) as srv:
         yield srv
 
 
