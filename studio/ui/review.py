@@ -111,7 +111,7 @@ class ReviewPanel:
                 "Outcome", store_values.OUTCOMES, initial_value="unknown"
             )
             self.failure_reason = gui.add_text("Failure reason", "")
-            self.notes = gui.add_text("Notes", "", multiline=True)
+            self.notes = gui.add_text("Notes", "")
             self.review = gui.add_checkbox("Flag for review", False)
             self.save = gui.add_button("Save labels")
             self.label_error = forms.InlineError(gui)

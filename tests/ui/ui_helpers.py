@@ -32,7 +32,14 @@ def click(page, name: str) -> None:
 
 
 def field(page, label: str):
-    return page.get_by_label(label, exact=True).filter(visible=True).first
+    """The input of the form row labelled ``label`` (viser does not link every label to
+    its input, so go through the row)."""
+    row = f"//label[normalize-space(text())='{label}']/ancestor::div[contains(@class,'mantine-Flex-root')][1]"
+    return (
+        page.locator(f"xpath={row}//*[self::input[not(@type='hidden')] or self::textarea]")
+        .filter(visible=True)
+        .first
+    )
 
 
 def fill(page, label: str, value: str) -> None:

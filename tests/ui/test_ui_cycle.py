@@ -1,0 +1,97 @@
+"""Teach, replay (with the Mode switch) and review, from the UI alone."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from playwright.sync_api import expect
+from ui_helpers import choose, click, field, shot, tab, wait_text, wait_until
+
+from backend import store as st
+
+pytestmark = pytest.mark.browser
+
+
+def _replay_steps(store, raw_id):
+    page = st.list_episodes(store, kind="replay", parent_id=raw_id, limit=10)
+    return page.items
+
+
+def _check_switch(store, replay: st.Episode) -> int:
+    """The stored labels switch once, visual -> tactile; the sensor follows."""
+    steps = st.get_steps(store, episode_id=replay.id)
+    labels = [s.mode_label for s in steps]
+    assert "tactile" in labels, f"no tactile label in replay {replay.id}: {labels}"
+    k = labels.index("tactile")
+    assert k >= 1 and set(labels[:k]) == {"visual"} and set(labels[k:]) == {"tactile"}
+    modes = [s.sts_mode for s in steps]
+    assert set(modes[:k]) == {"visual"}
+    assert "tactile" in modes[k : k + 2]  # the sensor switched at the step (or one frame late)
+    return k
+
+
+def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
+    studio = ui_studio[0]
+    store = studio.store
+    page = open_page()
+    click(page, "Take control")
+    wait_text(page, "You hold control")
+
+    # Teach: the twin's virtual human does a demo
+    tab(page, "Teach")
+    click(page, "Scripted demo (virtual human)")
+    page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
+        timeout=120_000
+    )
+    raw = st.list_episodes(store, kind="raw", limit=1).items[0]
+    assert raw.status == "complete" and raw.step_count > 10
+    shot(page, "cycle-1-taught")
+
+    # Replay: start, then press the Mode switch button while it runs
+    tab(page, "Replay")
+    expect(field(page, "Raw demo")).to_have_value(re.compile(rf"^#{raw.id} "), timeout=10_000)
+    click(page, "Start replay")
+    wait_text(page, "Label now: VISUAL", timeout=30)
+    page.wait_for_timeout(300)
+    click(page, "MODE SWITCH")
+    wait_text(page, "Label now: TACTILE", timeout=10)
+    shot(page, "cycle-2-switched")
+    page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
+        visible=True
+    ).first.wait_for(timeout=60_000)
+    replays = _replay_steps(store, raw.id)
+    assert len(replays) == 1
+    k = _check_switch(store, replays[0])
+    wait_text(page, f"mode switch at step {k}", timeout=5)
+    click(page, "Keep")
+
+    # the keyboard shortcut does the same in a second replay; this one is discarded
+    click(page, "Start replay")
+    wait_text(page, "Label now: VISUAL", timeout=30)
+    page.wait_for_timeout(300)
+    page.mouse.click(700, 600)  # focus the page (the 3-D canvas), not a text field
+    page.keyboard.press("m")
+    wait_text(page, "Label now: TACTILE", timeout=10)
+    page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
+        visible=True
+    ).first.wait_for(timeout=60_000)
+    second = wait_until(
+        lambda: [e for e in _replay_steps(store, raw.id) if e.id != replays[0].id], 10, "replay 2"
+    )[0]
+    _check_switch(store, second)
+    choose(page, "Discard reason", "human error")
+    click(page, "Discard")
+    wait_text(page, "discarded (discarded: human error)", timeout=10)
+    assert st.get_episode(store, episode_id=second.id).deleted_reason == "discarded: human error"
+
+    # Review: the kept replay, scrubbed to its last step
+    tab(page, "Review")
+    choose(page, "Kind", "replay")
+    click(page, "Search (failed first)")
+    wait_text(page, f"Episode {replays[0].id}", timeout=10)
+    slider = page.get_by_role("slider").filter(visible=True).first
+    slider.focus()
+    slider.press("End")
+    wait_text(page, "label tactile", timeout=10)
+    shot(page, "cycle-3-review")

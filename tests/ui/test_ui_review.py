@@ -1,0 +1,71 @@
+"""The review panel shows the frames and plots of a failed rollout, first in the list."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ui_helpers import click, field, fill, shot, tab, wait_text, wait_until
+
+from backend import store as st
+
+pytestmark = pytest.mark.browser
+
+
+def _failed_rollout(rig, store) -> int:
+    """A rollout recorded on the rig by an API-style client, judged a failure."""
+    client = "test-evaluator"
+    rig.lease.acquire(client)
+    try:
+        rig.reset("GlassKnobOpen", 3, client=client)
+        ep = rig.start_recording(client=client, kind="rollout", task="GlassKnobOpen", seed=3)
+        for _ in range(8):
+            rig.apply_action(np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0]), client=client)
+            rig.wait_ticks(1)
+        rig.stop_recording(client=client, outcome="failure", failure_reason="door not opened")
+    finally:
+        rig.lease.release(client)
+    return ep.id
+
+
+def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
+    studio = ui_studio[0]
+    episode_id = _failed_rollout(studio.rig, studio.store)
+    page = open_page()
+    tab(page, "Review")
+    click(page, "Search (failed first)")
+    wait_text(page, f"Episode {episode_id}", timeout=10)  # failed first: opened at once
+    wait_text(page, "door not opened", timeout=5)
+    for title in ("F~", "tool position (m)", "action translation (m)", "mode and contact"):
+        wait_text(page, title, timeout=5)
+    slider = page.get_by_role("slider").filter(visible=True).first
+    slider.focus()
+    for _ in range(4):
+        slider.press("ArrowRight")
+    wait_text(page, "step 4 ", timeout=10)
+    wait_text(page, "true contact", timeout=5)
+    images = page.locator("img").filter(visible=True)
+    assert images.count() >= 4  # live wrist + STS, review wrist + STS
+    shot(page, "review-failed-rollout")
+
+    # label it, flag it, delete with a reason, restore, export
+    fill(page, "Notes", "finger slid off the knob")
+    field(page, "Flag for review").check()
+    click(page, "Save labels")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).review, 10, "review flag"
+    )
+    ep = st.get_episode(studio.store, episode_id=episode_id)
+    assert ep.notes == "finger slid off the knob" and ep.outcome == "failure"
+    page.get_by_text("Delete / restore / export").click()
+    fill(page, "Delete reason", "bad start pose")
+    click(page, "Delete (soft)")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).status == "deleted", 10, "del"
+    )
+    click(page, "Restore")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).status == "complete", 10, "res"
+    )
+    click(page, "Export")
+    wait_text(page, "exported to", timeout=20)
+    assert (studio.data_dir / "exports" / f"episode-{episode_id:06d}").is_dir()
