@@ -35,4 +35,10 @@ COMMANDS = [
         run="backend.workflows.experiment:run",
         help="replay success and force error with and without force matching, per task",
     ),
+    Command(
+        name="bench rig",
+        config="backend.rig.bench:BenchRigConfig",
+        run="backend.rig.bench:run",
+        help="time the live rig through the server: stream rate, per-tick cost, command latency",
+    ),
 ]

@@ -12,11 +12,13 @@ Two kinds of checks (DESIGN.md section 10):
   joints inside their limits (minus ``joint_margin_rad``); otherwise the rig faults.
 
 The workspace box (world frame of the robot base, m) bounds the *tool* position (the STS
-membrane). The default box holds the twin's four task start poses, the handles' swept
-arcs up to the doors' hinge limits and the seed pose, and ends short of the table top
-(z 0.23 m) and of the cabinet back wall (x 1.08 m); the cabinet front is at x 0.76 m::
+membrane). The default box holds the twin's four task start poses (z 0.44..0.67 m), the
+handles' arcs as the doors swing open toward the robot, the calibration start and the
+seed pose (0.46, 0, 0.385); it ends just above the table top (z 0.33 m), 10 cm above
+the cabinet top (z 0.79 m) and short of the cabinet back wall (x 1.08 m); the cabinet
+front is at x 0.78 m, its doors' hinges at y -0.55 m::
 
-    x  0.25 .. 0.85    y  -0.65 .. 0.30    z  0.25 .. 0.85
+    x  0.25 .. 0.85    y  -0.65 .. 0.30    z  0.34 .. 0.85
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ class SafetyError(ValueError):
 class SafetyLimits:
     """Workspace box, joint limits and per-step caps. Lengths in m, angles in rad."""
 
-    box_lower: tuple[float, float, float] = (0.25, -0.65, 0.25)
+    box_lower: tuple[float, float, float] = (0.25, -0.65, 0.34)
     box_upper: tuple[float, float, float] = (0.85, 0.30, 0.85)
     joint_lower: tuple[float, ...] = PANDA_JOINT_LOWER
     joint_upper: tuple[float, ...] = PANDA_JOINT_UPPER

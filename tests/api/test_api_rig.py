@@ -33,10 +33,9 @@ def test_stream_delivers_ten_snapshots_a_second_with_images(s: Served) -> None:
         first = json.loads(ws.recv(timeout=5))
         assert first["images"]["wrist"]["media_type"] == "image/jpeg"
         t0, seqs = time.monotonic(), [first["seq"]]
-        while time.monotonic() - t0 < 2.0:
+        while (last := time.monotonic()) - t0 < 2.0:
             seqs.append(json.loads(ws.recv(timeout=5))["seq"])
-        elapsed = time.monotonic() - t0
-    rate = (len(seqs) - 1) / elapsed
+    rate = (len(seqs) - 1) / (last - t0)
     assert rate >= 9.0, f"{rate:.1f} snapshots/s"
     assert seqs == sorted(set(seqs))  # every message is a newer snapshot
 

@@ -31,8 +31,8 @@ def fake() -> FakePanda:
 
 @pytest.fixture
 def fake_rig(fake: FakePanda, store: st.Store) -> Iterator[Rig]:
-    """The hardware fake at 5x real time (50 Hz), lease timeout 0.5 s, images on."""
-    rig = Rig(lambda: fake, RigConfig(speed=5.0, lease_ttl_s=0.5), store=store).start()
+    """The hardware fake at 5x real time (50 Hz), images on, lease timeout 5 s."""
+    rig = Rig(lambda: fake, RigConfig(speed=5.0, lease_ttl_s=5.0), store=store).start()
     yield rig
     rig.stop()
 

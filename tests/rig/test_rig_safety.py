@@ -4,6 +4,7 @@ recorded is aborted (kept for review), and motion waits for an explicit recover.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ import pytest
 from backend import store as st
 from backend.rig.core import RigFaulted
 from backend.rig.lease import LeaseRequired
-from backend.rig.rig import Rig
+from backend.rig.rig import Rig, RigConfig
 from backend.rig.safety import SafetyError
 from tests.fakes.fake_panda import FakePanda
 
@@ -24,9 +25,18 @@ def _wait(pred, timeout: float = 5.0) -> None:
         time.sleep(0.01)
 
 
+@pytest.fixture
+def quick_lease_rig(fake: FakePanda, store: st.Store) -> Iterator[Rig]:
+    """The hardware fake with a 0.5 s lease."""
+    rig = Rig(lambda: fake, RigConfig(speed=5.0, lease_ttl_s=0.5), store=store).start()
+    yield rig
+    rig.stop()
+
+
 def test_deadman_stops_motion_and_aborts_the_recording(
-    fake_rig: Rig, fake: FakePanda, store: st.Store
+    quick_lease_rig: Rig, fake: FakePanda, store: st.Store
 ) -> None:
+    fake_rig = quick_lease_rig
     fake_rig.lease.acquire("op")
     fake_rig.reset("FlatHandleOpen", 0, client="op")
     fake_rig.set_freedrive(True, client="op")
@@ -43,7 +53,8 @@ def test_deadman_stops_motion_and_aborts_the_recording(
         fake_rig.set_freedrive(True, client="op")
 
 
-def test_heartbeat_keeps_the_lease(fake_rig: Rig) -> None:
+def test_heartbeat_keeps_the_lease(quick_lease_rig: Rig) -> None:
+    fake_rig = quick_lease_rig
     fake_rig.lease.acquire("op")
     for _ in range(8):  # 0.8 s, longer than the 0.5 s lease
         time.sleep(0.1)
@@ -84,7 +95,9 @@ def test_leaving_the_workspace_box_faults_until_back_inside(fake_rig: Rig, fake:
     with pytest.raises(SafetyError, match="workspace box"):
         fake_rig.apply_action([0.0, 0.0, 0.01, 0, 0, 0], client="op")  # tool +z: down, further out
     fake_rig.apply_action([0.0, 0.0, -0.01, 0, 0, 0], client="op")  # up, back toward the box
+    fake_rig.set_freedrive(True, client="op")  # the operator guides it back by hand
     fake.push(np.array([0.0, 0.0, 0.3]))
     fake_rig.wait_ticks(3)
+    assert fake_rig.latest.fault is None
     fake.push(np.array([0.0, 0.0, -0.3]))
     _wait(lambda: fake_rig.latest.fault is not None)  # inside again: monitored again

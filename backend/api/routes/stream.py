@@ -41,7 +41,7 @@ async def stream(
         await ws.close(code=1011, reason="the rig is not running")
         return
     rate = hz or ws.app.state.api_settings.stream_hz
-    min_gap = 0.9 / rate  # some slack so a 10 Hz rig is not throttled by jitter
+    min_gap = 0.5 / rate  # slack: a 10 Hz rig with jittery periods is not throttled
     loop = asyncio.get_running_loop()
     q: asyncio.Queue[Snapshot] = asyncio.Queue(maxsize=1)
     unsubscribe = rig.hub.subscribe(lambda s: loop.call_soon_threadsafe(_put_latest, q, s))
