@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 WINDOW = 100  # ticks shown in the rolling plot (10 s at 10 Hz)
 _BLANK = np.zeros((120, 212, 3), np.uint8)
 _SERIES = (
-    {"label": "t (s)"},
+    {"label": "UI time (s)"},
     {"label": "F~x", "stroke": "#e6194b", "width": 1.5},
     {"label": "F~y", "stroke": "#3cb44b", "width": 1.5},
     {"label": "F~z", "stroke": "#4363d8", "width": 1.5},
@@ -85,6 +85,7 @@ class LivePanel:
         self._last_status = ""
         self._last_mode = ""
         self._last_images_seq = -1
+        self._t0: float | None = None
 
     @staticmethod
     def _empty() -> tuple[np.ndarray, ...]:
@@ -104,7 +105,9 @@ class LivePanel:
             self._last_mode = mode
             self.mode.content = mode
         w = snap.wrench if snap.wrench is not None else np.full(4, np.nan)
-        self._t.append(snap.t)
+        if self._t0 is None:
+            self._t0 = snap.wall_time
+        self._t.append(snap.wall_time - self._t0)  # the robot clock restarts on a reset
         self._w.append(np.asarray(w, float))
         self._c.append(1.0 if snap.contact else 0.0)
         t = np.asarray(self._t)
