@@ -42,6 +42,19 @@ JobLauncher = Callable[[st.Store, dict[str, Any]], st.Job]
 
 
 @dataclass(frozen=True)
+class ProgramSpec:
+    """A rig program offered over HTTP (``POST /rig/programs/{name}``).
+
+    fn: ``fn(robot, ctx, **params)`` (see :mod:`backend.rig.programs`). params: a
+    pydantic model class validating the request body into keyword arguments (None: the
+    program takes none). help: one line for ``GET /rig/programs``."""
+
+    fn: Callable[..., Any]
+    params: type | None = None
+    help: str = ""
+
+
+@dataclass(frozen=True)
 class StudioSettings:
     """data_dir: the one folder the studio writes under. robot: a name in
     :data:`backend.rig.backends.ROBOTS` (``twin``, ``polymetis``)."""
@@ -54,7 +67,8 @@ class StudioSettings:
 
 class Studio:
     """See the module docstring. ``robot_factory`` overrides ``settings.robot`` (tests
-    pass a hardware fake); ``job_launchers`` maps job kind -> :data:`JobLauncher`."""
+    pass a hardware fake); ``job_launchers`` maps job kind -> :data:`JobLauncher`;
+    ``programs`` maps a name -> :class:`ProgramSpec` (workflows runnable over HTTP)."""
 
     def __init__(
         self,
@@ -62,6 +76,7 @@ class Studio:
         *,
         robot_factory: Callable[[], RobotBackend] | None = None,
         job_launchers: Mapping[str, JobLauncher] | None = None,
+        programs: Mapping[str, ProgramSpec] | None = None,
     ) -> None:
         self.settings = settings
         self.data_dir = Path(settings.data_dir).expanduser().resolve()
@@ -69,6 +84,7 @@ class Studio:
             lambda: make_robot(settings.robot, **dict(settings.robot_options))
         )
         self.job_launchers: dict[str, JobLauncher] = dict(job_launchers or {})
+        self.programs: dict[str, ProgramSpec] = dict(programs or {})
         self.services: list[Service] = []
         self.store: st.Store | None = None
         self.rig: Rig | None = None

@@ -15,6 +15,8 @@ start-up; a module that does not exist yet is skipped with a log line:
   ``config.host:config.ui_port`` and drives the rig in-process (``studio.rig``).
 - :data:`JOB_LAUNCHERS`: a ``dict[str, backend.server.JobLauncher]`` (job kind ->
   ``launch(store, config) -> Job``) offered by ``POST /jobs``.
+- :data:`PROGRAMS`: a ``dict[str, backend.server.ProgramSpec]`` (name -> rig program and
+  its parameter model) offered by ``POST /rig/programs/{name}``.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ log = logging.getLogger(__name__)
 
 SERVICES: tuple[str, ...] = ("studio.ui.service:create_service",)
 JOB_LAUNCHERS: tuple[str, ...] = ("backend.jobs.launchers:JOB_LAUNCHERS",)
+PROGRAMS: tuple[str, ...] = ("backend.workflows.programs:PROGRAMS",)
 _UVICORN_LEVELS = ("critical", "error", "warning", "info", "debug")
 
 
@@ -92,6 +95,9 @@ def build_studio(config: ServeConfig) -> Any:
     launchers: dict[str, Any] = {}
     for spec in JOB_LAUNCHERS:
         launchers.update(_load(spec) or {})
+    programs: dict[str, Any] = {}
+    for spec in PROGRAMS:
+        programs.update(_load(spec) or {})
     options = {"render": config.images} if config.robot == "twin" else {}
     settings = StudioSettings(
         data_dir=config.data or default_data_dir(),
@@ -99,7 +105,7 @@ def build_studio(config: ServeConfig) -> Any:
         robot_options=options,
         rig=RigConfig(realtime=config.realtime, images=config.images),
     )
-    return Studio(settings, job_launchers=launchers)
+    return Studio(settings, job_launchers=launchers, programs=programs)
 
 
 def run(config: ServeConfig) -> int:

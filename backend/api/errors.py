@@ -32,7 +32,7 @@ class BadRequest(ValueError):
     """A request the schemas let through but the route refuses (422)."""
 
 
-STATUS: dict[type[BaseException], int] = {
+STATUS: dict[type[Exception], int] = {
     st.NotFound: 404,
     st.InvalidValue: 422,
     st.Conflict: 409,
@@ -91,4 +91,4 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
 def install_error_handlers(app: FastAPI) -> None:
     for exc_class, status in STATUS.items():
         app.add_exception_handler(exc_class, _handler(status))
-    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)  # type: ignore[arg-type]

@@ -57,7 +57,9 @@ def measure(config: BenchRigConfig) -> dict[str, object]:
             http.post("/rig/reset", json={"task": "FlatHandleOpen", "seed": 0}, headers=h)
             if config.record:
                 http.post("/rig/recording", json={"kind": "raw"}, headers=h).raise_for_status()
-            overruns0 = studio.rig.overruns
+            rig = studio.rig
+            assert rig is not None
+            overruns0 = rig.overruns
             ticks, arrivals = [], []
             url = server.url.replace("http://", "ws://") + "/rig/stream?images=jpeg"
             with connect(url) as ws:
@@ -76,7 +78,7 @@ def measure(config: BenchRigConfig) -> dict[str, object]:
                 rtts.append((time.perf_counter() - t) * 1e3)
             if config.record:
                 http.post("/rig/recording/stop", json={}, headers=h).raise_for_status()
-            overruns = studio.rig.overruns - overruns0
+            overruns = rig.overruns - overruns0
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     ticks.sort()

@@ -79,7 +79,7 @@ class PolymetisRobot(RobotBackend):
     def connect(self) -> None:
         try:
             import torch
-            from polymetis import RobotInterface  # type: ignore[import-not-found]
+            from polymetis import RobotInterface
         except ImportError as exc:
             raise RobotError(INSTALL_HINT) from exc
         self._torch = torch

@@ -267,6 +267,11 @@ class Rig:
         self, name: str, *, client: str | None = None, timeout: float | None = None, **kwargs: Any
     ) -> Any:
         """Run command ``name`` in the rig thread and return its result or raise its error."""
+        if threading.current_thread() is self._thread:
+            raise RuntimeError(
+                f"Rig.call({name!r}) from the rig thread would wait for itself; in a program "
+                "or step hook use the robot and ctx it was given"
+            )
         fut = self.submit(name, client=client, **kwargs)
         wait = self.config.command_timeout_s if timeout is None else timeout
         try:
@@ -319,7 +324,7 @@ class Rig:
     ) -> ProgramHandle:
         """Start ``fn(robot, ctx, *args, **kwargs)`` in the rig thread under ``client``'s
         lease (see :mod:`backend.rig.programs`); returns once it started."""
-        handle = ProgramHandle(name or getattr(fn, "__name__", "program"), client)
+        handle = ProgramHandle(str(name or getattr(fn, "__name__", "program")), client)
         self.call("start_program", client=client, handle=handle, fn=fn, args=args, kwargs=kwargs)
         return handle
 

@@ -38,12 +38,13 @@ def served(
     robot: str = "fake",
     api: ApiSettings | None = None,
     token: str | None = None,
+    programs: dict[str, Any] | None = None,
     **rig: Any,
 ) -> Iterator[Served]:
     """robot: ``fake`` (tests.fakes.FakePanda) or ``twin`` (rendering)."""
     factory = FakePanda if robot == "fake" else None
     settings = StudioSettings(data_dir=data_dir, robot="twin", rig=RigConfig(**rig))
-    studio = Studio(settings, robot_factory=factory).start()
+    studio = Studio(settings, robot_factory=factory, programs=programs).start()
     try:
         server = ServerThread(studio, api or ApiSettings(port=0)).start()
         headers = {"Authorization": f"Bearer {token}"} if token else {}

@@ -1,0 +1,62 @@
+"""Rig programs offered by the studio (teach, replay, calibrate, ...), started over HTTP.
+
+The studio's ``programs`` registry (:class:`backend.server.ProgramSpec` by name) decides
+what is offered; ``POST /rig/programs/{name}`` validates the body with the program's
+parameter model and starts it under the caller's lease. Progress and the result are at
+``GET /rig/program`` and in the stream; ``POST /rig/program/cancel`` stops it.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, HTTPException, Path
+from pydantic import BaseModel, ValidationError
+
+from backend.api.deps import ClientDep, RigDep, StudioDep
+from backend.api.routes.rig import ERRORS
+from backend.api.schemas.rig import ProgramOut
+
+router = APIRouter(prefix="/rig/programs", tags=["programs"])
+
+
+class ProgramInfo(BaseModel):
+    name: str
+    help: str
+    params: dict[str, Any] | None
+
+
+@router.get("", response_model=list[ProgramInfo])
+def list_programs(studio: StudioDep) -> Any:
+    """The programs this studio offers, with the JSON schema of their parameters."""
+    out = []
+    for name, spec in sorted(studio.programs.items()):
+        schema = spec.params.model_json_schema() if spec.params is not None else None  # type: ignore[attr-defined]
+        out.append({"name": name, "help": spec.help, "params": schema})
+    return out
+
+
+@router.post("/{name}", response_model=ProgramOut, status_code=202, responses=ERRORS)
+def start_program(
+    studio: StudioDep,
+    rig: RigDep,
+    client: ClientDep,
+    name: Annotated[str, Path(max_length=64)],
+    params: Annotated[dict[str, Any], Body(default_factory=dict)],
+) -> Any:
+    """Start program ``name`` with ``params`` (a JSON object) under the caller's lease."""
+    spec = studio.programs.get(name)
+    if spec is None:
+        valid = ", ".join(sorted(studio.programs)) or "none yet"
+        raise HTTPException(404, f"no program {name!r}; valid programs: {valid}")
+    if spec.params is None:
+        if params:
+            raise HTTPException(422, f"program {name!r} takes no parameters")
+        kwargs: dict[str, Any] = {}
+    else:
+        try:
+            kwargs = dict(spec.params.model_validate(params))  # type: ignore[attr-defined]
+        except ValidationError as exc:
+            raise HTTPException(422, f"program {name!r} parameters: {exc}") from None
+    handle = rig.run_program(spec.fn, client=client, name=name, **kwargs)
+    return handle.to_dict()
