@@ -58,11 +58,13 @@ class JobWatcher:
         self.render = render
         gui = session.gui
         self.job = gui.add_dropdown("Job", (NO_JOBS,), initial_value=NO_JOBS)
+        self.refresh = gui.add_button("Refresh jobs")
         self.status = gui.add_markdown("")
         self.progress = gui.add_progress_bar(0.0)
         self.cancel = gui.add_button("Cancel job", color="red", disabled=True)
         self.log = gui.add_markdown("")
         self.cancel.on_click(lambda _: self._cancel())
+        self.refresh.on_click(lambda _: (self.refresh_list(), self.poll(force=True)))
         self.job.on_update(lambda e: e.client is not None and self.poll(force=True))
         self._last_poll = 0.0
         self._last: tuple | None = None
