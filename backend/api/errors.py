@@ -44,6 +44,7 @@ STATUS: dict[type[Exception], int] = {
     SafetyError: 422,
     StsError: 422,
     BadRequest: 422,
+    OverflowError: 422,  # a number too large for the database (a last line of defence)
     LeaseHeld: 423,
     LeaseRequired: 409,
     RigFaulted: 409,

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from backend import store as st
+
 if TYPE_CHECKING:
     from backend.rig.rig import RigCore
 
@@ -26,6 +28,13 @@ class CommandSpec:
     verb: str = "command motion"
 
 
+def _task(task: str | None) -> str | None:
+    """``task`` checked against the task registry (UnknownTaskError lists the valid ones)."""
+    from sim.tasks import get_task
+
+    return None if task is None else get_task(task).name
+
+
 def _pose(core: RigCore) -> dict[str, list[float]]:
     s = core.robot.state()
     return {"desired_pos": s.desired_pos.tolist(), "desired_quat": s.desired_quat.tolist()}
@@ -33,6 +42,7 @@ def _pose(core: RigCore) -> dict[str, list[float]]:
 
 def reset(core: RigCore, client: str | None, *, task: str, seed: int = 0) -> dict[str, Any]:
     core.refuse_while_recording("reset the scene")
+    _task(task)
     core.robot.reset_task(task, seed)
     core.task, core.seed = task, int(seed)
     return {"task": task, "seed": int(seed), **_pose(core)}
@@ -42,7 +52,7 @@ def move_to_joints(
     core: RigCore, client: str | None, *, q: Any, task: str | None = None
 ) -> dict[str, Any]:
     core.refuse_while_recording("move to joints")
-    core.robot.move_to_joints(q, task=task)
+    core.robot.move_to_joints(q, task=_task(task))
     if task is not None:
         core.task = task
     return _pose(core)
@@ -79,7 +89,15 @@ def recover(core: RigCore, client: str | None) -> dict[str, Any]:
 
 def start_recording(core: RigCore, client: str | None, **begin_kwargs: Any) -> Any:
     if begin_kwargs.get("task") is None:
+        if core.task is None:
+            from sim.tasks import TASKS
+
+            raise st.InvalidValue(
+                "task",
+                f"give the episode's task (valid: {', '.join(TASKS)}) or reset the scene first",
+            )
         begin_kwargs["task"] = core.task
+    _task(begin_kwargs["task"])
     if begin_kwargs.get("seed") is None and begin_kwargs.get("task") == core.task:
         begin_kwargs["seed"] = core.seed
     return core.recorder.begin(owner=client or "unknown", state=core.robot.state(), **begin_kwargs)

@@ -21,6 +21,10 @@ BAD_BODIES: tuple[bytes, ...] = (
     b' "seed": "1", "name": "../../etc", "kind": 5, "reason": 7, "outcome": "maybe",'
     b' "q": [1e999], "labels": "x", "episode_ids": ["a"], "config": [], "review": "no"}',
     b"\xff\xfe\xfa",
+    b'{"name": "big", "episode_ids": [100000000000000000000000000000], "kind": "raw",'
+    b' "seed": 100000000000000000000000000000, "parent_id": 100000000000000000000000000000,'
+    b' "calibration_id": 100000000000000000000000000000, "settings": {"a": Infinity}}',
+    b'{"kind": "raw", "settings": {"a": NaN}, "labels": ["' + b"x" * 100 + b'"]}',
     b'{"' + b"a" * 10_000 + b'": 1}',
 )
 BAD_QUERIES = (

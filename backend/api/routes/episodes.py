@@ -24,11 +24,11 @@ def list_episodes(
     status: Literal["recording", "complete", "aborted", "deleted"] | None = None,
     label: Annotated[str | None, Query(max_length=64)] = None,
     review: bool | None = None,
-    parent_id: Annotated[int | None, Query(ge=1)] = None,
+    parent_id: Annotated[int | None, Query(ge=1, le=2**62)] = None,
     include_deleted: bool = False,
     order: Literal["newest", "oldest", "failed_first"] = "newest",
     limit: Annotated[int, Query(ge=1, le=1000)] = 50,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
 ) -> Any:
     """One page of episodes; deleted ones only with ``include_deleted`` or ``status=deleted``."""
     page = st.list_episodes(

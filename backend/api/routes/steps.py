@@ -23,8 +23,8 @@ router = APIRouter(prefix="/episodes/{episode_id}", tags=["steps"])
 def get_steps(
     store: StoreDep,
     episode_id: EpisodeId,
-    start: Annotated[int, Query(ge=0)] = 0,
-    stop: Annotated[int | None, Query(ge=0)] = None,
+    start: Annotated[int, Query(ge=0, le=2**62)] = 0,
+    stop: Annotated[int | None, Query(ge=0, le=2**62)] = None,
 ) -> Any:
     """Steps ``start <= index < stop`` (signals only; frames via ``/frames/...``)."""
     if stop is not None and stop < start:

@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
-from backend.api.schemas.common import Label, RequestBody, Text
+from backend.api.schemas.common import Label, RequestBody, RowId, Text
 
 
 class CalibrationOut(BaseModel):
@@ -28,7 +28,7 @@ class DatasetFilterIn(RequestBody):
     task: str | None = Field(None, max_length=128)
     outcome: Literal["success", "failure", "unknown"] | None = None
     label: Label | None = None
-    parent_id: int | None = None
+    parent_id: RowId | None = None
     review: bool | None = None
 
 
@@ -37,9 +37,9 @@ class DatasetIn(RequestBody):
 
     name: str = Field(max_length=64, description="unique; letters, digits, _ . -")
     description: Text = ""
-    episode_ids: list[int] | None = Field(None, max_length=100_000)
+    episode_ids: list[RowId] | None = Field(None, max_length=100_000)
     filter: DatasetFilterIn | None = None
-    calibration_id: int | None = None
+    calibration_id: RowId | None = None
 
 
 class DatasetOut(BaseModel):

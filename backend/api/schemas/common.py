@@ -17,6 +17,8 @@ Delta6 = Annotated[
 ]
 Joints7 = Annotated[list[Finite], Field(min_length=7, max_length=7, description="rad")]
 Label = Annotated[str, Field(min_length=1, max_length=64)]
+RowId = Annotated[int, Field(ge=1, le=2**62, description="a row id")]
+Seed = Annotated[int, Field(ge=0, le=2**31 - 1)]
 Text = Annotated[str, Field(max_length=10_000)]
 Reason = Annotated[str, Field(min_length=1, max_length=500)]
 

@@ -13,6 +13,8 @@ from backend.api.schemas.common import (
     Quat,
     Reason,
     RequestBody,
+    RowId,
+    Seed,
     Text,
     Vec3,
 )
@@ -24,7 +26,7 @@ Outcome = Literal["success", "failure", "unknown"]
 
 class ResetIn(RequestBody):
     task: str = Field(description="a task name (GET /tasks)", max_length=128)
-    seed: int = Field(0, ge=0, le=2**31 - 1)
+    seed: Seed = 0
 
 
 class JointsIn(RequestBody):
@@ -57,11 +59,11 @@ class StsModeIn(RequestBody):
 class RecordingStartIn(RequestBody):
     kind: EpisodeKind
     task: str | None = Field(None, max_length=128, description="default: the last reset's task")
-    seed: int | None = None
+    seed: Seed | None = None
     settings: dict[str, Any] = Field(default_factory=dict)
-    parent_id: int | None = None
-    calibration_id: int | None = None
-    policy_id: int | None = None
+    parent_id: RowId | None = None
+    calibration_id: RowId | None = None
+    policy_id: RowId | None = None
     labels: list[Label] = Field(default_factory=list, max_length=64)
     notes: Text = ""
 
