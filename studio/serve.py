@@ -109,21 +109,27 @@ def build_studio(config: ServeConfig) -> Any:
 
 
 def run(config: ServeConfig) -> int:
+    from backend import store as st
     from backend.rig.robot import RobotError
     from backend.server import serve
 
     studio = build_studio(config)
     try:
         studio.start()
-    except RobotError as exc:
-        log.error("could not start the rig: %s", exc)
+    except (RobotError, st.StoreError) as exc:
+        log.error("could not start the studio: %s", exc)
         return 1
     try:
         if config.ui:
             for spec in SERVICES:
                 factory = _load(spec)
-                if factory is not None:
+                if factory is None:
+                    continue
+                try:
                     studio.add_service(factory(studio, config))
+                except OSError as exc:  # e.g. the UI port is taken
+                    log.error("could not start %s: %s (try another --ui-port)", spec, exc)
+                    return 1
         url = f"http://{config.host}:{config.port}"
         log.info("STS Studio: API %s (docs %s/docs), data in %s", url, url, studio.data_dir)
         if config.token:
