@@ -21,3 +21,32 @@ def test_polymetis_missing_is_a_clear_error_on_connect() -> None:
     assert isinstance(robot, PolymetisRobot) and not robot.connected
     with pytest.raises(RobotError, match=r"polymetis is not installed.*--robot twin"):
         Rig(lambda: robot).start()
+
+
+def test_polymetis_tool_offset_round_trips() -> None:
+    import numpy as np
+
+    from backend.rig.polymetis import PolymetisConfig
+    from sim.transforms import rotvec_to_quat
+
+    robot = PolymetisRobot(PolymetisConfig(tool_offset_quat=tuple(rotvec_to_quat([0, 0, 0.3]))))
+    pos, quat = np.array([0.5, -0.1, 0.4]), rotvec_to_quat([0.2, -0.4, 0.1])
+    tool = robot._tool_from_flange(pos, quat)
+    back = robot._flange_from_tool(*tool)
+    assert np.allclose(back[0], pos) and np.allclose(back[1], quat)
+    assert np.isclose(np.linalg.norm(tool[0] - pos), 0.16)  # the default membrane offset
+
+
+def test_call_from_the_rig_thread_is_refused(fake_rig: Rig) -> None:
+    errors: list[BaseException] = []
+
+    def hook(snap) -> None:
+        try:
+            fake_rig.call("robot_state")
+        except RuntimeError as exc:
+            errors.append(exc)
+
+    remove = fake_rig.add_step_hook(hook)
+    fake_rig.wait_ticks(2)
+    remove()
+    assert errors and "rig thread" in str(errors[0])
