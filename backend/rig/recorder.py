@@ -126,10 +126,8 @@ class Recorder:
     def finish(self, **finish_kwargs: Any) -> st.Episode:
         """``backend.store.finish_episode`` keywords (outcome, failure_reason, labels, notes)."""
         ep = self._require_open()
-        try:
+        try:  # a refused outcome (InvalidValue) leaves the episode open
             return st.finish_episode(self._store(), episode_id=ep.id, **finish_kwargs)
-        except st.InvalidValue:
-            raise  # bad outcome etc.: the episode stays open
         finally:
             if self._closed(ep.id):
                 self.open = None

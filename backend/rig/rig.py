@@ -218,8 +218,8 @@ class Rig:
     def _execute(self, core: RigCore, cmd: _Command) -> None:
         if not cmd.future.set_running_or_notify_cancel():
             return  # the caller gave up waiting
+        spec = COMMANDS[cmd.name]  # submit() checked the name
         try:
-            spec = COMMANDS[cmd.name]
             if spec.motion:
                 self.lease.require(cmd.client, spec.verb)
                 if core.fault is not None and cmd.name != "recover":
@@ -240,7 +240,7 @@ class Rig:
         else:
             cmd.future.set_result(result)
         finally:
-            if COMMANDS.get(cmd.name, COMMANDS["robot_state"]).motion:
+            if spec.motion:
                 self.lease.extend(cmd.client)
 
     def _fail_pending(self) -> None:
