@@ -14,6 +14,7 @@ notebooks).
 from __future__ import annotations
 
 import logging
+import re
 import socket
 import threading
 from collections.abc import Callable, Mapping
@@ -124,8 +125,25 @@ class Studio:
         self.stop()
 
 
+class RedactTokens(logging.Filter):
+    """Blank ``token=...`` in log lines (a WebSocket's URL carries the access token)."""
+
+    _pattern = re.compile(r"(token=)[^&\s\"']+")
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = record.getMessage()
+        if "token=" in message:
+            record.msg, record.args = self._pattern.sub(r"\1***", message), None
+        return True
+
+
 def _uvicorn_server(app: Any, host: str, port: int, log_level: str) -> Any:
     import uvicorn
+
+    for name in ("uvicorn.access", "uvicorn.error"):
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, RedactTokens) for f in logger.filters):
+            logger.addFilter(RedactTokens())
 
     config = uvicorn.Config(app, host=host, port=port, log_level=log_level, ws="websockets-sansio")
     return uvicorn.Server(config)
