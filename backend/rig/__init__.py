@@ -61,6 +61,13 @@ While a program runs, operator ``reset``/``move_to_joints``/``action``/``pose`` 
 refused; ``freedrive``, ``hand_target`` and ``sts_mode`` from the lease holder go through
 (teach drags the hand, the operator presses Mode switch during a replay).
 
+Over HTTP a program is offered by registering it with the studio:
+``Studio(programs={"teach": ProgramSpec(teach_program, TeachParams, "teach a raw demo")})``
+(:class:`backend.server.ProgramSpec`; ``sts-studio serve`` loads the dict
+``backend.workflows.programs:PROGRAMS`` if that module exists); ``POST
+/rig/programs/{name}`` validates the JSON body with the pydantic ``TeachParams`` and
+calls ``rig.run_program(fn, client=<X-Client-Id>, name=name, **params)``.
+
 Recorder hook: ``ctx.begin_episode(**backend.store.begin_episode keywords)`` (task
 defaults to the last reset's; start_joints/start_tool_pose to the arm's now),
 ``ctx.finish_episode(outcome=..., failure_reason=..., labels=..., notes=...)``,
