@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from backend.rig.robot import NotConnectedError, RobotBackend, RobotState, StsMode
+
+if TYPE_CHECKING:
+    from sim.twin import Twin
 
 
 class TwinRobot(RobotBackend):
@@ -16,7 +21,7 @@ class TwinRobot(RobotBackend):
     def __init__(self, render: bool = True, twin_config=None) -> None:
         self.render = render
         self._config = twin_config
-        self.twin = None
+        self.twin: Twin | None = None
 
     # ------------------------------------------------------------ lifecycle
     def connect(self) -> None:
