@@ -103,7 +103,7 @@ def open_page(chromium, ui_studio):
     contexts = []
 
     def make():
-        ctx = chromium.new_context(viewport={"width": 1400, "height": 950})
+        ctx = chromium.new_context(viewport={"width": 1200, "height": 800})
         contexts.append(ctx)
         page = ctx.new_page()
         load(page, ui_studio[1].url)

@@ -7,7 +7,7 @@ from ui_helpers import click, fill, shot, tab, wait_text, wait_until
 
 from backend import store as st
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 def test_calibrate_run_shows_fits_and_accept_activates(open_page, ui_studio):

@@ -10,7 +10,7 @@ from ui_helpers import choose, click, field, shot, tab, wait_text, wait_until
 
 from backend import store as st
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 def _replay_steps(store, raw_id):
