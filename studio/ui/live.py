@@ -75,6 +75,11 @@ class LivePanel:
                 _SERIES,
                 title="F~ and contact (last 10 s)",
                 scales={"x": {"time": False}, "flag": {"auto": False, "range": (0.0, 1.2)}},
+                axes=(
+                    {},
+                    {"label": "F~ (unscaled)"},
+                    {"scale": "flag", "side": 1, "label": "contact"},
+                ),
                 aspect=1.6,
             )
             self.status = gui.add_markdown("waiting for the rig")
