@@ -16,6 +16,7 @@ import logging
 import threading
 import time
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -63,6 +64,8 @@ class UiApp:
         self.arm = None
         self.live = None
         self.hand = None
+        #: where the answers of queued rig commands are handled (never in the rig thread)
+        self.executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="ui-answers")
 
     # ------------------------------------------------------------ lifecycle
     def start(self) -> UiApp:
@@ -106,6 +109,7 @@ class UiApp:
             session.release_control()
         if self.server is not None:
             self.server.stop()
+        self.executor.shutdown(wait=False, cancel_futures=True)
 
     @property
     def url(self) -> str:

@@ -137,7 +137,10 @@ class Session:
             self.error(exc, title or name)
             return None
 
-        def done(f: Future) -> None:
+        def done(f: Future) -> None:  # runs in the rig thread: hand over at once
+            self.app.executor.submit(report, f)
+
+        def report(f: Future) -> None:
             exc = f.exception()
             if exc is not None:
                 self.error(exc, title or f"{name} refused")
