@@ -91,7 +91,22 @@ class ProgramHandle:
             "message": self.message,
             "error": None if self.error is None else str(self.error),
             "cancel_reason": self.cancel_reason,
+            "result": _json_result(self.result) if self.status == "succeeded" else None,
         }
+
+
+def _json_result(value: Any) -> Any:
+    """A program's result if it is plain JSON data (dicts, lists, numbers, text), else None."""
+    from backend.rig.snapshot import to_jsonable
+
+    out = to_jsonable(value)
+    ok = (dict, list, str, int, float, bool, type(None))
+    return (
+        out
+        if isinstance(out, ok)
+        and not (isinstance(out, dict) and not all(isinstance(k, str) for k in out))
+        else None
+    )
 
 
 class ProgramCancelled(RuntimeError):

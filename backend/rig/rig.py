@@ -82,6 +82,7 @@ class Rig:
         store: st.Store | None = None,
     ) -> None:
         self.config = config or RigConfig()
+        self._runs: dict[int, ProgramHandle] = {}
         self.store = store
         self.lease = Lease(self.config.lease_ttl_s)
         self.hub = SnapshotHub()
@@ -326,7 +327,14 @@ class Rig:
         lease (see :mod:`backend.rig.programs`); returns once it started."""
         handle = ProgramHandle(str(name or getattr(fn, "__name__", "program")), client)
         self.call("start_program", client=client, handle=handle, fn=fn, args=args, kwargs=kwargs)
+        self._runs[handle.id] = handle
+        while len(self._runs) > 50:  # keep the latest runs for their results
+            self._runs.pop(next(iter(self._runs)))
         return handle
+
+    def program_run(self, run_id: int) -> ProgramHandle | None:
+        """A program started on this rig by its id (the latest 50), finished or not."""
+        return self._runs.get(run_id)
 
     @property
     def program(self) -> ProgramHandle | None:

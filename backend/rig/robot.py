@@ -108,4 +108,6 @@ class RobotBackend(ABC):
 
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """Twin only: a simulated hand pulling the wrist (teach on the twin)."""
-        raise NotSupportedError(f"{type(self).__name__} has no simulated hand; move the real arm by hand")
+        raise NotSupportedError(
+            f"{type(self).__name__} has no simulated hand; move the real arm by hand"
+        )

@@ -142,3 +142,16 @@ class ScriptedHand:
     def finished(self) -> bool:
         """True once the hand has let go and backed off (a few steps of release)."""
         return self.release_steps >= 3
+
+
+def scripted_teach_program(
+    robot, ctx, task: str, seed: int, settings: TeachSettings = TeachSettings()
+):
+    """Rig program: reset ``task`` at ``seed`` and let the twin's virtual human teach it."""
+    robot.reset_task(task, seed)
+    yield
+    twin = getattr(getattr(robot, "backend", robot), "twin", None)
+    if twin is None:
+        raise RuntimeError("the scripted demo needs the MuJoCo twin (robot backend 'twin')")
+    hand = ScriptedHand(twin, task, seed)
+    return (yield from teach_program(robot, ctx, task, seed=seed, hand=hand, settings=settings))

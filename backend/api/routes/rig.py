@@ -151,6 +151,18 @@ def get_program(rig: RigDep) -> Any:
     return None if handle is None else handle.to_dict()
 
 
+@router.get("/program/runs/{run_id}", response_model=ProgramOut, responses=ERRORS)
+def get_program_run(run_id: int, rig: RigDep) -> Any:
+    """A program started on this rig (one of the latest 50), running or finished, with
+    its result once it succeeded."""
+    handle = rig.program_run(run_id)
+    if handle is None:
+        raise HTTPException(
+            404, f"no program run {run_id} on this rig (only the latest 50 are kept)"
+        )
+    return handle.to_dict()
+
+
 @router.post("/program/cancel", response_model=ProgramOut, responses=ERRORS)
 def cancel_program(rig: RigDep, client: ClientDep) -> Any:
     """Cancel the running program (the lease holder only); the arm holds."""

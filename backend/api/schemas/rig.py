@@ -104,6 +104,7 @@ class ProgramOut(BaseModel):
     message: str
     error: str | None
     cancel_reason: str | None
+    result: Any = Field(None, description="what the program returned (JSON), once it succeeded")
 
 
 class ImageOut(BaseModel):
