@@ -1,0 +1,1 @@
+"""Jobs: long work (training, evaluation, dataset variants) in subprocesses (DESIGN.md §2)."""
