@@ -3,7 +3,7 @@
 Built once on the server GUI, in its own dockable panel so it stays visible whatever
 tab the operator is on. :meth:`LivePanel.tick` runs in the UI loop (10 Hz) inside
 ``server.atomic()``: new images, the rolling plot of F~x, F~y, F~z, tau_z (unscaled
-marker units, NaN while the STS is in visual mode) and the contact flag over the last
+marker units; drawn as 0 while the STS is in visual mode, where it is not measured) and the contact flag over the last
 :data:`WINDOW` ticks, and a status block (rig, task, freedrive, STS mode, recording,
 program, lease holder, fault, UI tick time).
 """
@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 
 WINDOW = 100  # ticks shown in the rolling plot (10 s at 10 Hz)
 _BLANK = np.zeros((120, 212, 3), np.uint8)
+_SCALES = {"x": {"time": False}, "flag": {"auto": False, "range": (0.0, 1.2)}}
 _SERIES = (
     {"label": "UI time (s)"},
     {"label": "F~x", "stroke": "#e6194b", "width": 1.5},
@@ -74,7 +75,7 @@ class LivePanel:
                 self._empty(),
                 _SERIES,
                 title="F~ and contact (last 10 s)",
-                scales={"x": {"time": False}, "flag": {"auto": False, "range": (0.0, 1.2)}},
+                scales=_SCALES,
                 axes=(
                     {},
                     {"label": "F~ (unscaled)"},
@@ -84,6 +85,7 @@ class LivePanel:
             )
             self.status = gui.add_markdown("waiting for the rig")
         self.panel.dock_left()
+        self.panel.set_width(340)
         self._t: deque[float] = deque(maxlen=WINDOW)
         self._w: deque[np.ndarray] = deque(maxlen=WINDOW)
         self._c: deque[float] = deque(maxlen=WINDOW)
@@ -109,7 +111,8 @@ class LivePanel:
         if mode != self._last_mode:
             self._last_mode = mode
             self.mode.content = mode
-        w = snap.wrench if snap.wrench is not None else np.full(4, np.nan)
+        # F~ is measured in tactile mode only; 0 otherwise (uPlot's ranges break on NaN)
+        w = snap.wrench if snap.wrench is not None else np.zeros(4)
         if self._t0 is None:
             self._t0 = snap.wall_time
         self._t.append(snap.wall_time - self._t0)  # the robot clock restarts on a reset

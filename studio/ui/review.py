@@ -3,8 +3,9 @@
 Filters: kind, task, outcome, label, review flag, deleted ones too. Opening an episode
 loads its steps (signals only); the timeline slider shows the wrist and STS frames of
 that step (read from the store on demand) and draws the plots up to it over the whole
-episode's time axis: F~ (Fx, Fy, Fz, tau_z; unscaled), the measured tool position (m,
-base frame), the commanded action's translation (m, tool frame), and the flags: mode
+episode's time axis: F~ (Fx, Fy, Fz, tau_z; unscaled; 0 where not measured, i.e. in
+visual mode), the measured tool position (m,
+base frame), the commanded action's translation (m, tool frame; 0 for raw demos, which have no commanded action), and the flags: mode
 label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
 Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
 restore; export to ``<data>/exports``.
@@ -50,18 +51,18 @@ class EpisodeSignals:
         n = len(steps)
         self.t = np.array([s.t for s in steps], float)
         self.wrench = np.array(
-            [s.wrench if s.wrench is not None else [np.nan] * 4 for s in steps], float
+            [s.wrench if s.wrench is not None else [0.0] * 4 for s in steps], float
         ).reshape(n, 4)
         self.pos = np.array([s.measured_pose[:3] for s in steps], float).reshape(n, 3)
         self.action = np.array(
-            [s.action[:3] if s.action is not None else [np.nan] * 3 for s in steps], float
+            [s.action[:3] if s.action is not None else [0.0] * 3 for s in steps], float
         ).reshape(n, 3)
         self.mode = np.array([1.0 if s.mode_label == "tactile" else 0.0 for s in steps])
         self.contact = np.array([1.0 if s.contact else 0.0 for s in steps])
         gt = [s.ground_truth or {} for s in steps]
         self.has_truth = any("contact" in g for g in gt)
-        self.true_contact = np.array([1.5 if g.get("contact") else 0.5 for g in gt]) * (
-            1.0 if self.has_truth else np.nan
+        self.true_contact = np.array(
+            [(1.5 if g.get("contact") else 0.5) if self.has_truth else 0.0 for g in gt]
         )
         self.labels = [s.mode_label or "-" for s in steps]
 
@@ -235,14 +236,15 @@ class ReviewPanel:
                     handle.image = _BLANK
             k = i + 1
             x = sig.t
-            scales = {"x": {"time": False, "auto": False, "range": (float(x[0]), float(x[-1]))}}
+            xr = {"time": False, "auto": False, "range": (float(x[0]), float(x[-1]) + 1e-3)}
             for plot, cols in (
                 (self.plot_f, sig.wrench.T),
                 (self.plot_p, sig.pos.T),
                 (self.plot_a, sig.action.T),
                 (self.plot_m, (sig.mode, sig.contact, sig.true_contact)),
             ):
-                plot.scales = scales
+                if plot.scales != {"x": xr}:
+                    plot.scales = {"x": xr}
                 plot.data = (x[:k], *(np.asarray(c)[:k] for c in cols))
             w = sig.wrench[i]
             self.readout.content = (

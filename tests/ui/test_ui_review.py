@@ -46,6 +46,8 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     images = page.locator("img").filter(visible=True)
     assert images.count() >= 4  # live wrist + STS, review wrist + STS
     shot(page, "review-failed-rollout")
+    page.get_by_text("mode and contact").filter(visible=True).first.scroll_into_view_if_needed()
+    shot(page, "review-failed-rollout-plots")
 
     # label it, flag it, delete with a reason, restore, export
     fill(page, "Notes", "finger slid off the knob")
