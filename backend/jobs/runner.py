@@ -59,6 +59,7 @@ def launch(
     log_path = logs / f"job-{job.id}.log"
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "egl")
+    env["STS_STUDIO_JOB_STDERR_IS_LOG"] = "1"  # its stderr already goes to the log file
     with open(log_path, "ab") as out:
         proc = subprocess.Popen(
             [sys.executable, "-m", JOB_MODULES[kind], "--job-id", str(job.id), "--data", str(data)],
