@@ -79,7 +79,14 @@ def _demo_success(seeds: int) -> dict[str, float]:
     twin = Twin()
     demo = ScriptedDemonstrator(twin)
     return {
-        name: float(np.mean([demo.run(name, seed).outcome.success for seed in range(seeds)]))
+        name: float(
+            np.mean(
+                [
+                    bool(getattr(demo.run(name, seed).outcome, "success", False))
+                    for seed in range(seeds)
+                ]
+            )
+        )
         for name in TASKS
     }
 

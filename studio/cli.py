@@ -44,7 +44,10 @@ def all_commands() -> list[Command]:
 
 def _usage(commands: list[Command]) -> str:
     width = max(len(c.name) for c in commands) if commands else 10
-    lines = ["usage: sts-studio COMMAND [options]   (sts-studio COMMAND --help for its options)", ""]
+    lines = [
+        "usage: sts-studio COMMAND [options]   (sts-studio COMMAND --help for its options)",
+        "",
+    ]
     lines.append("commands:")
     lines += [f"  {c.name.ljust(width)}  {c.help}" for c in commands]
     return "\n".join(lines)

@@ -73,7 +73,7 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         origin = get_origin(tp)
         nargs: str | None = None
         if origin in (tuple, list):
-            inner = [a for a in get_args(tp) if a is not Ellipsis][0]
+            inner = next(a for a in get_args(tp) if a is not Ellipsis)
             conv, choices = _scalar_parser(inner)
             nargs = "+"
         else:

@@ -194,7 +194,11 @@ def _ramp_to(
     delta = tool_delta_between(snap.desired_pos, snap.desired_quat, pos, quat)
     n = int(
         np.ceil(
-            max(np.linalg.norm(delta[:3]) / max_trans, np.linalg.norm(delta[3:]) / max_rot, 1.0)
+            max(
+                float(np.linalg.norm(delta[:3])) / max_trans,
+                float(np.linalg.norm(delta[3:])) / max_rot,
+                1.0,
+            )
         )
     )
     for i in range(1, n):

@@ -11,7 +11,7 @@ import json
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 
@@ -171,7 +171,7 @@ def replay_dataset(rig, store, raw_ids, *, fm: bool, labels: str):
     step of the newest earlier replay of the same raw demo that switched."""
     from backend import store as st
     from backend.workflows.calibration import Calibration
-    from backend.workflows.replay import RawDemo, replay_program, switch_step_for
+    from backend.workflows.replay import LabelSource, RawDemo, replay_program, switch_step_for
 
     calibration, cal_id = None, None
     if fm:
@@ -186,7 +186,9 @@ def replay_dataset(rig, store, raw_ids, *, fm: bool, labels: str):
         raw = RawDemo.from_store(store, rid)
         copied = _copied_switch(store, rid) if labels == "copy" else None
         switch = (
-            switch_step_for(labels, raw, copied) if labels in ("first_contact", "copy") else None
+            switch_step_for(cast(LabelSource, labels), raw, copied)
+            if labels in ("first_contact", "copy")
+            else None
         )
         res = rig.run(
             replay_program,

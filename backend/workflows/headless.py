@@ -57,7 +57,7 @@ class HeadlessRig:
         **kwargs: Any,
     ) -> Any:
         """Run ``fn(robot, ctx, *args, **kwargs)`` to the end; return its result or raise."""
-        handle = ProgramHandle(name or getattr(fn, "__name__", "program"), "headless")
+        handle = ProgramHandle(str(name or getattr(fn, "__name__", "program")), "headless")
         self.core.start_program(handle=handle, fn=fn, args=args, kwargs=kwargs)
         last = -1.0
         while not handle.done():

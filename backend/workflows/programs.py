@@ -14,7 +14,7 @@ from pydantic import BaseModel, Field
 from backend.server import ProgramSpec
 from backend.workflows.calibrate import CalibrationRunConfig, calibration_program, store_calibration
 from backend.workflows.calibration import Calibration
-from backend.workflows.replay import RawDemo, replay_program, switch_step_for
+from backend.workflows.replay import LabelSource, RawDemo, replay_program, switch_step_for
 from backend.workflows.teach import scripted_teach_program
 
 TaskName = Literal["FlatHandleOpen", "FlatHandleClose", "GlassKnobOpen", "GlassKnobClose"]
@@ -23,7 +23,7 @@ TaskName = Literal["FlatHandleOpen", "FlatHandleClose", "GlassKnobOpen", "GlassK
 class CalibrateParams(BaseModel):
     seed: int = Field(0, ge=0, description="seed of the start perturbations")
     accept: bool = Field(False, description="make the fit the active calibration")
-    axes: list[Literal["x", "y", "z", "tz"]] = Field(default_factory=lambda: ["z"], min_length=1)
+    axes: list[Literal["x", "y", "z", "tz"]] = Field(default=["z"], min_length=1)
 
 
 def calibrate(robot, ctx, seed: int = 0, accept: bool = False, axes: list[str] | None = None):
@@ -56,7 +56,11 @@ class ReplayParams(BaseModel):
 
 
 def replay(
-    robot, ctx, raw_episode_id: int, force_matching: bool = True, labels: str = "first_contact"
+    robot,
+    ctx,
+    raw_episode_id: int,
+    force_matching: bool = True,
+    labels: LabelSource = "first_contact",
 ):
     from backend import store as st
 
