@@ -7,5 +7,11 @@ SERVICES hook): a viser server on ``--ui-port`` driving the rig in-process. Modu
 - ``session``: one browser tab (client id, control lease, queued commands, notifications);
 - ``forms``: inline form errors and validators;
 - ``live``, ``arm_view``, ``control``: the live panel, the 3-D twin, the lease bar;
-- ``teach``, ``replay``, ``calibrate``, ``train``, ``evaluate``, ``review``: the tabs.
+- ``teach``, ``replay``, ``calibrate``, ``train``, ``evaluate``, ``review``: the tabs
+  (``jobs_view``: what Train and Evaluate share);
+- ``bench``: the server-side UI update time per tick (for ``sts-studio bench ui``).
+
+Conventions: the 3-D view's world is the robot base frame (m), quaternions wxyz; the
+only per-tick work is in the UI loop (:mod:`studio.ui.app`), batched in
+``server.atomic()``; viser callbacks only queue rig commands or read/write the store.
 """

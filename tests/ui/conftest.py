@@ -2,7 +2,7 @@
 on a free loopback port, and headless Chromium driven through Playwright.
 
 The studio runs in this process (as ``sts-studio serve`` assembles it: Studio + the UI
-service) so tests can look in its store; the rig runs in real time at 3x speed, so a
+service) so tests can look in its store; the rig runs in real time at 6x speed (or as fast as it can), so a
 scripted demo or a replay takes a few seconds and the operator (the test) can still
 press Mode switch during one. Screenshots go to ``test-artifacts/ui/``.
 """
@@ -74,7 +74,7 @@ def ui_studio(tmp_path_factory):
         data_dir=tmp_path_factory.mktemp("studio-data"),
         robot="twin",
         robot_options={"render": True},
-        rig=RigConfig(realtime=True, speed=3.0, lease_ttl_s=5.0),
+        rig=RigConfig(realtime=True, speed=6.0, lease_ttl_s=5.0),
     )
     studio = Studio(settings).start()
     service = UiService(studio, "127.0.0.1", _free_port())
