@@ -14,6 +14,6 @@ Where things are (nothing heavy is imported here):
 - :mod:`models.trainer` - the loop, checkpoints (:mod:`models.checkpoint`), resume.
 - :mod:`models.policy` - ``Policy.act(obs) -> (7,)`` for rollouts;
   :mod:`models.evaluate` - rollouts on the twin, stored as episodes.
-- Jobs: ``python -m models.train_job`` / ``python -m models.eval_job`` (``models.jobrun``);
+- Jobs: ``python -m models.train_job`` / ``python -m models.eval_job`` (harness: ``backend.jobs.harness``);
   CLI: ``sts-studio train``, ``sts-studio eval``, ``sts-studio bench train``.
 """

@@ -6,7 +6,7 @@ Config (the job's frozen JSON object): ``model_id`` (a registered model), ``task
 with the model as its policy; progress is episodes done / episodes, the message says the
 last verdict, and ``result`` holds the success rate and one row per rollout. Cancellation
 (SIGTERM/SIGINT or the cancel flag) aborts the rollout in progress (kept for review) and
-records ``cancelled``. Exit codes as in :mod:`models.jobrun`.
+records ``cancelled``. Exit codes as in :mod:`backend.jobs.harness`.
 """
 
 from __future__ import annotations
@@ -18,11 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from backend import store as st
-from backend.store import jobs as store_jobs
-from backend.store import models as store_models
-from models.errors import EvaluationCancelled, ModelsError
-from models.evaluate import RolloutResult, evaluate
-from models.jobrun import (
+from backend.jobs.harness import (
     EXIT_CANCELLED,
     EXIT_CONFIG,
     EXIT_FAILED,
@@ -31,6 +27,10 @@ from models.jobrun import (
     job_main,
     run_store_job,
 )
+from backend.store import jobs as store_jobs
+from backend.store import models as store_models
+from models.errors import EvaluationCancelled, ModelsError
+from models.evaluate import RolloutResult, evaluate
 from models.policy import Policy
 from models.request import RequestError
 from sim.tasks import TASKS

@@ -7,7 +7,7 @@ reports progress (fraction of steps), a message (step, loss, lr) and the loss cu
 ``failed`` (with the reason) or ``cancelled``.
 
 Cancellation: SIGTERM or SIGINT, or the job's ``cancel_requested`` flag (polled every
-``models.jobrun.POLL_S``); the loop stops at the next phase of the step in flight (forward,
+``backend.jobs.harness.POLL_S``); the loop stops at the next phase of the step in flight (forward,
 backward, update: well under a second on ``cpu-small``, a few seconds for ``paper`` on a CPU),
 saves a resumable checkpoint and records ``cancelled``.
 
@@ -23,9 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from backend import store as st
-from backend.store import jobs as store_jobs
-from models.errors import ModelsError, TrainingCancelled
-from models.jobrun import (
+from backend.jobs.harness import (
     EXIT_CANCELLED,
     EXIT_CONFIG,
     EXIT_FAILED,
@@ -34,6 +32,8 @@ from models.jobrun import (
     job_main,
     run_store_job,
 )
+from backend.store import jobs as store_jobs
+from models.errors import ModelsError, TrainingCancelled
 from models.request import RequestError, TrainRequest
 from models.run_training import train_from_store
 from models.trainer import Progress

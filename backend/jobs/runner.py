@@ -32,6 +32,7 @@ log = logging.getLogger(__name__)
 JOB_MODULES: dict[str, str] = {
     "train": "models.train_job",
     "evaluate": "models.eval_job",
+    "variants": "backend.workflows.variants_job",
 }
 
 EXIT_MEANING = {0: "succeeded", 1: "failed", 2: "bad config or unknown job", 3: "cancelled"}

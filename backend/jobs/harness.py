@@ -1,6 +1,7 @@
-"""What every models job shares: start-up checks, logging, cancellation, exit codes.
+"""What every job process shares: start-up checks, logging, cancellation, exit codes.
 
-A job is ``python -m models.<x>_job --job-id N [--data DIR]``, started by the backend's job
+A job is ``python -m <module> --job-id N [--data DIR]`` (``models.train_job``,
+``models.eval_job``, ``backend.workflows.variants_job``), started by the backend's job
 runner in its own process group. :func:`run_store_job` checks the job can start (queued,
 or marked running by the runner), logs to the job's log file, marks it running with our
 pid, turns SIGTERM/SIGINT into a cancel request and hands over to the job's work
@@ -25,7 +26,7 @@ from backend import store as st
 from backend.datadir import default_data_dir
 from backend.store import jobs as store_jobs
 
-log = logging.getLogger("models.jobs")
+log = logging.getLogger("backend.jobs")
 
 EXIT_OK, EXIT_FAILED, EXIT_CONFIG, EXIT_CANCELLED = 0, 1, 2, 3
 POLL_S = 0.5
@@ -57,7 +58,7 @@ class CancelWatch:
 
 
 def _log_to_file(data_dir: Path, job: Any, store: st.Store) -> logging.Handler | None:
-    """Log ``models`` at INFO to the job's log file (the runner's, or ``<data>/jobs/job-N.log``).
+    """Log (the root logger) at INFO to the job's log file (the runner's, or ``<data>/jobs/job-N.log``).
 
     Returns the handler to remove afterwards (None when the runner already captures stderr
     into that file: ``$STS_STUDIO_JOB_STDERR_IS_LOG``).
@@ -71,10 +72,10 @@ def _log_to_file(data_dir: Path, job: Any, store: st.Store) -> logging.Handler |
     handler = logging.FileHandler(path)
     handler.setLevel(logging.INFO)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    models_log = logging.getLogger("models")
-    if models_log.getEffectiveLevel() > logging.INFO:
-        models_log.setLevel(logging.INFO)
-    models_log.addHandler(handler)
+    root = logging.getLogger()
+    if root.getEffectiveLevel() > logging.INFO:
+        root.setLevel(logging.INFO)
+    root.addHandler(handler)
     return handler
 
 
@@ -105,7 +106,7 @@ def run_store_job(
         for sig, old in previous.items():
             signal.signal(sig, old)
         if handler is not None:
-            logging.getLogger("models").removeHandler(handler)
+            logging.getLogger().removeHandler(handler)
             handler.close()
 
 
