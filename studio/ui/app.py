@@ -61,9 +61,9 @@ class UiApp:
         self._times: deque[float] = deque(maxlen=300)
         self.tick_ms: float | None = None
         self.ticks = 0
-        self.arm = None
-        self.live = None
-        self.hand = None
+        self.arm: Any = None  # ArmView, or None without the MJCF
+        self.live: Any = None  # LivePanel
+        self.hand: Any = None  # the hand-target transform controls
         #: where the answers of queued rig commands are handled (never in the rig thread)
         self.executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="ui-answers")
 
@@ -137,8 +137,9 @@ class UiApp:
             return
         session = self.sessions.get(event.client.client_id)
         teach = session.panels.get("teach") if session is not None else None
-        if teach is not None:
-            teach.on_drag()
+        on_drag = getattr(teach, "on_drag", None)
+        if on_drag is not None:
+            on_drag()
 
     def _build_session(self, session: Session) -> None:
         from studio.ui.control import ControlBar

@@ -29,6 +29,8 @@ if TYPE_CHECKING:
 
 def _png(data: bytes) -> np.ndarray:
     img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError("a calibration plot is not a readable PNG")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 

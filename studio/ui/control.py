@@ -25,7 +25,7 @@ class ControlBar:
         self.release.on_click(lambda _: session.release_control())
         self.cancel.on_click(lambda _: self._cancel())
         self.recover.on_click(lambda _: self._recover())
-        self._last = None
+        self._last: tuple | None = None
 
     def _cancel(self) -> None:
         s = self.session

@@ -33,7 +33,7 @@ def model_options(store: st.Store) -> tuple[str, ...]:
 
 def results_table(result: dict | None) -> str:
     rows = (result or {}).get("rollouts") or []
-    if not rows:
+    if not rows or result is None:
         return ""
     lines = [
         f"**{result.get('task')}**: success rate **{100 * result.get('success_rate', 0):.0f}%** "

@@ -64,11 +64,16 @@ class JobWatcher:
         self.cancel = gui.add_button("Cancel job", color="red", disabled=True)
         self.log = gui.add_markdown("")
         self.cancel.on_click(lambda _: self._cancel())
-        self.refresh.on_click(lambda _: (self.refresh_list(), self.poll(force=True)))
-        self.job.on_update(lambda e: e.client is not None and self.poll(force=True))
+        self.refresh.on_click(lambda _: self._refresh())
+        self.job.on_update(lambda e: self._refresh(list_too=False) if e.client else None)
         self._last_poll = 0.0
         self._last: tuple | None = None
         self.refresh_list()
+
+    def _refresh(self, list_too: bool = True) -> None:
+        if list_too:
+            self.refresh_list()
+        self.poll(force=True)
 
     def refresh_list(self, select: int | None = None) -> None:
         page = st.list_jobs(self.session.store, kind=self.kind, limit=50)

@@ -34,6 +34,8 @@ _BLANK = np.zeros((120, 212, 3), np.uint8)
 
 def _decode(frame: st.Frame) -> np.ndarray:
     img = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError(f"frame {frame.index} ({frame.camera}) could not be decoded")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
@@ -125,8 +127,8 @@ class ReviewPanel:
         self.current: st.Episode | None = None
         self.signals: EpisodeSignals | None = None
         self.search.on_click(lambda _: self.run_search())
-        self.episode.on_update(lambda e: e.client is not None and self.open_selected())
-        self.slider.on_update(lambda e: e.client is not None and self.show_step(self._index()))
+        self.episode.on_update(lambda e: self.open_selected() if e.client else None)
+        self.slider.on_update(lambda e: self.show_step(self._index()) if e.client else None)
         self.save.on_click(lambda _: self._save())
         self.delete.on_click(lambda _: self._delete())
         self.restore.on_click(lambda _: self._restore())

@@ -64,7 +64,7 @@ class TeachPanel:
         self._stop = threading.Event()
         self._handle = None
         self._last_episode: int | None = None
-        self._shown = None
+        self._shown: bool | None = None
         self._last_drag_error = 0.0
         self.reset.on_click(lambda _: self._reset())
         self.fd_on.on_click(lambda _: self._freedrive(True))
@@ -133,6 +133,8 @@ class TeachPanel:
         if s.rig.program is not None:
             return  # the teach program reads the handle itself
         hand = s.app.hand
+        if hand is None:
+            return
         s.command("hand_target", pos=list(hand.position), quat=list(hand.wxyz), title="Hand")
 
     # ------------------------------------------------------------ recording

@@ -88,7 +88,11 @@ class TrainPanel:
         profile = forms.choice("Profile", self.profile.value, profiles)
         seeds = forms.number_list("Seeds", self.seeds.value, 0)
         steps = forms.whole_number("Steps", self.steps.value, 0)
-        base = {"dataset": name, "observations": observations, "profile": profile}
+        base: dict[str, object] = {
+            "dataset": name,
+            "observations": observations,
+            "profile": profile,
+        }
         if steps:
             base["steps"] = steps
         return [{**base, "seed": seed} for seed in seeds]
