@@ -116,8 +116,11 @@
                           <joint name="sts_pad_y" type="slide" axis="0 1 0" range="-0.007 0.007" stiffness="1500" damping="6" armature="0"/>
                           <joint name="sts_pad_z" type="slide" axis="0 0 1" range="-0.006 0.0005" stiffness="3000" damping="8" armature="0"/>
                           <joint name="sts_pad_twist" type="hinge" axis="0 0 1" range="-0.35 0.35" stiffness="0.3" damping="0.002" armature="0"/>
+                          <!-- MuJoCo gives a contact the larger of its two geoms' friction, so the
+                               membrane's own value is set below every object's: a contact then
+                               has the object's gel-on-material coefficient (glass 1.0, metal 0.8) -->
                           <geom name="sts_membrane" type="box" size="0.017 0.012 0.0015" pos="0 0 0.0015"
-                              contype="2" conaffinity="1" condim="4" friction="1.0 0.004 0.0001"
+                              contype="2" conaffinity="1" condim="4" friction="0.5 0.004 0.0001"
                               solref="0.004 1" solimp="0.95 0.99 0.0005" material="sts_gel" group="1"/>
                         </body>
                       </body>
