@@ -8,7 +8,8 @@ visual mode), the measured tool position (m,
 base frame), the commanded action's translation (m, tool frame; 0 for raw demos, which have no commanded action), and the flags: mode
 label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
 Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
-restore; export to ``<data>/exports``.
+restore; export to ``<data>/exports``. The complete episodes matching the filters can be
+saved as a named dataset (for the Train tab).
 """
 
 from __future__ import annotations
@@ -87,6 +88,9 @@ class ReviewPanel:
             self.search = gui.add_button("Search (failed first)")
             self.error = forms.InlineError(gui)
             self.found = gui.add_markdown("")
+            self.dataset_name = gui.add_text("Dataset name", "", hint="e.g. fm-replays-knob")
+            self.save_dataset = gui.add_button("Save matches as a dataset")
+            self.dataset_error = forms.InlineError(gui)
         self.episode = gui.add_dropdown("Episode", (NONE_FOUND,), initial_value=NONE_FOUND)
         self.info = gui.add_markdown("")
         self.slider = gui.add_slider("Step", min=0, max=1, step=1, initial_value=0, disabled=True)
@@ -127,6 +131,7 @@ class ReviewPanel:
         self.current: st.Episode | None = None
         self.signals: EpisodeSignals | None = None
         self.search.on_click(lambda _: self.run_search())
+        self.save_dataset.on_click(lambda _: self._save_dataset())
         self.episode.on_update(lambda e: self.open_selected() if e.client else None)
         self.slider.on_update(lambda e: self.show_step(self._index()) if e.client else None)
         self.save.on_click(lambda _: self._save())
@@ -177,6 +182,27 @@ class ReviewPanel:
         if options[0] != NONE_FOUND:
             self.episode.value = options[0]
             self.open_selected()
+
+    def _save_dataset(self) -> None:
+        """The complete episodes matching the filters, frozen as a named dataset."""
+        name = self.dataset_name.value.strip()
+        if not name:
+            self.dataset_error.show("Dataset name: give a name (letters, digits, - _ .)")
+            return
+        f = {k: val for k, val in self._filter().items() if k != "include_deleted"}
+        try:
+            ds = st.create_dataset(
+                self.session.store,
+                name=name,
+                filter=st.EpisodeFilter(**f),
+                description=f"saved from the Review tab: {f or 'all episodes'}",
+            )
+        except st.StoreError as exc:
+            self.dataset_error.show(str(exc))
+            return
+        self.dataset_error.clear()
+        self.session.notify("Dataset", f"{ds.name!r}: {len(ds.episode_ids)} episode(s)")
+        self.session.app.broadcast_refresh("datasets")
 
     def on_store_changed(self, what: str) -> None:
         if what == "episodes":

@@ -6,7 +6,7 @@ import re
 
 import pytest
 from playwright.sync_api import expect
-from ui_helpers import choose, click, field, shot, tab, wait_text, wait_until
+from ui_helpers import choose, click, field, fill, shot, tab, wait_text, wait_until
 
 from backend import store as st
 
@@ -31,6 +31,11 @@ def _check_switch(store, replay: st.Episode) -> int:
     return k
 
 
+def _some_steps_in(rig) -> None:
+    """Wait until the replay has run a few steps (so the switch lands after step 0)."""
+    wait_until(lambda: rig.program is not None and rig.program.progress >= 0.04, 30, "replay steps")
+
+
 def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     studio = ui_studio[0]
     store = studio.store
@@ -53,9 +58,8 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     expect(field(page, "Raw demo")).to_have_value(re.compile(rf"^#{raw.id} "), timeout=10_000)
     click(page, "Start replay")
     wait_text(page, "Label now: VISUAL", timeout=30)
-    page.wait_for_timeout(300)
+    _some_steps_in(studio.rig)
     click(page, "MODE SWITCH")
-    wait_text(page, "Label now: TACTILE", timeout=10)
     shot(page, "cycle-2-switched")
     page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
         visible=True
@@ -69,10 +73,9 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     # the keyboard shortcut does the same in a second replay; this one is discarded
     click(page, "Start replay")
     wait_text(page, "Label now: VISUAL", timeout=30)
-    page.wait_for_timeout(300)
-    page.mouse.click(700, 600)  # focus the page (the 3-D canvas), not a text field
+    page.mouse.click(600, 600)  # focus the page (the 3-D canvas), not a text field
+    _some_steps_in(studio.rig)
     page.keyboard.press("m")
-    wait_text(page, "Label now: TACTILE", timeout=10)
     page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
         visible=True
     ).first.wait_for(timeout=60_000)
@@ -95,3 +98,14 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     slider.press("End")
     wait_text(page, "label tactile", timeout=10)
     shot(page, "cycle-3-review")
+
+    # the kept replay becomes a dataset the Train tab offers
+    fill(page, "Dataset name", "ui-replays")
+    click(page, "Save matches as a dataset")
+    wait_until(lambda: st.list_datasets(store), 10, "the dataset")
+    assert st.resolve_dataset(store, name="ui-replays") == [replays[0].id]
+    tab(page, "Train")
+    click(page, "Refresh datasets")
+    expect(field(page, "Dataset")).to_have_value("ui-replays", timeout=10_000)
+    click(page, "Launch training")
+    wait_text(page, "train jobs are not available", timeout=10)  # no launcher registered

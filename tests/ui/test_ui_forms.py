@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import pytest
-from ui_helpers import click, fill, shot, tab, wait_text
+from ui_helpers import choose, click, fill, shot, tab, wait_text
+
+from backend import store as st
 
 pytestmark = pytest.mark.browser
 
@@ -35,7 +37,13 @@ def test_bad_form_input_is_refused_inline(open_page, ui_studio):
     click(page, "Launch evaluation")
     wait_text(page, "train a model first", timeout=10)
     shot(page, "form-error")
-    assert studio.rig.program is None
-    from backend import store as st
 
+    # a dataset from a search that matches nothing is refused
+    tab(page, "Review")
+    choose(page, "Kind", "calibration")
+    fill(page, "Dataset name", "nothing-here")
+    click(page, "Save matches as a dataset")
+    wait_text(page, "no episodes", timeout=10)
+    assert st.list_datasets(studio.store) == []
+    assert studio.rig.program is None
     assert st.list_jobs(studio.store).total == 0
