@@ -1,4 +1,5 @@
-"""Bad input in a form shows an inline error and starts nothing."""
+"""Bad input in a form shows an inline error and starts nothing (runs before the tests that
+add datasets and jobs to the shared studio: it expects none)."""
 
 from __future__ import annotations
 
