@@ -76,7 +76,11 @@ def ui_studio(tmp_path_factory):
         robot_options={"render": True},
         rig=RigConfig(realtime=True, speed=6.0, lease_ttl_s=5.0),
     )
-    studio = Studio(settings).start()
+    try:  # the real job launchers (subprocesses), as sts-studio serve offers them
+        from backend.jobs.launchers import JOB_LAUNCHERS
+    except ImportError:
+        JOB_LAUNCHERS = {}
+    studio = Studio(settings, job_launchers=JOB_LAUNCHERS).start()
     service = UiService(studio, "127.0.0.1", _free_port())
     studio.add_service(service)
     yield studio, service

@@ -107,5 +107,15 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     tab(page, "Train")
     click(page, "Refresh datasets")
     expect(field(page, "Dataset")).to_have_value("ui-replays", timeout=10_000)
+    fill(page, "Steps (0 = profile)", "1")
     click(page, "Launch training")
-    wait_text(page, "train jobs are not available", timeout=10)  # no launcher registered
+    job = wait_until(lambda: st.list_jobs(store, kind="train").items, 10, "a train job")[0]
+    assert job.config["dataset"] == "ui-replays" and job.config["steps"] == 1
+    final = ("succeeded", "failed", "cancelled")
+    done = wait_until(
+        lambda: (j := st.get_job(store, job_id=job.id)).status in final and j, 120, "training"
+    )
+    assert done.status == "succeeded", done.message
+    wait_text(page, f"Job {job.id}", timeout=10)
+    wait_text(page, "succeeded", timeout=10)
+    shot(page, "cycle-4-trained")

@@ -1,7 +1,7 @@
 """Train and Evaluate tabs follow jobs from the store: progress, loss curve, log tail,
 cancel; the results table. The jobs here report through the store the way
-``python -m models.train_job`` / ``models.eval_job`` do (no launcher is registered in
-this studio, so the tabs also say launching is not available)."""
+``python -m models.train_job`` / ``models.eval_job`` do, without a process (a real
+training job launched from the UI is in test_ui_cycle)."""
 
 from __future__ import annotations
 

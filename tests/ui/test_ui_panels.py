@@ -30,9 +30,6 @@ def test_page_shows_live_view_and_every_panel(open_page, ui_studio):
         tab(page, name)
         wait_text(page, expected[name], timeout=10)
         shot(page, f"panel-{name.lower()}")
-    # jobs without launchers say so instead of pretending
-    tab(page, "Train")
-    wait_text(page, "Not available", timeout=10)
     stats = ui_studio[1].app.tick_stats()
     (ARTIFACTS / "tick_stats.json").write_text(json.dumps(stats))
     assert stats["ticks"] > 0
