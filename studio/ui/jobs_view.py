@@ -116,9 +116,9 @@ class JobWatcher:
             job = st.get_job(self.session.store, job_id=job_id)
         except st.StoreError:
             return
-        key = (job.id, job.status, job.progress, job.message, job.ended_at)
         tail = log_tail(job.log_path, self.session.app.data_dir)
-        if key == self._last and not force and job.status not in ("running", "queued"):
+        key = (job.id, job.status, job.progress, job.message, job.ended_at, tail)
+        if key == self._last and not force:
             return
         if self._last is not None and self._last[0] == job.id and self._last[1] != job.status:
             self.refresh_list(select=job.id)
