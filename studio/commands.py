@@ -11,4 +11,10 @@ COMMANDS = [
         run="studio.serve:run",
         help="start the rig, the HTTP API (127.0.0.1:8000) and the browser UI (port 8080)",
     ),
+    Command(
+        name="bench ui",
+        config="studio.ui.bench:BenchUiConfig",
+        run="studio.ui.bench:run",
+        help="server-side update time per tick of the browser UI, with browsers watching",
+    ),
 ]

@@ -61,8 +61,8 @@ def measure(config: BenchUiConfig) -> dict[str, object]:
     from contextlib import ExitStack
 
     from backend.server import Studio, StudioSettings
+    from backend.workflows.teach import scripted_teach_program
     from studio.ui.service import UiService
-    from studio.ui.teach import scripted_teach_program
 
     scratch = Path(tempfile.mkdtemp(prefix="bench-ui-", dir=config.data))
     browsers = config.browsers if _browsers_available() else 0

@@ -15,24 +15,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from backend.workflows.teach import ScriptedHand, teach_program
+from backend.workflows.teach import scripted_teach_program, teach_program
 from sim.tasks import TASKS
 from studio.ui import forms
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
     from studio.ui.session import Session
-
-
-def scripted_teach_program(robot, ctx, task: str, seed: int):
-    """Rig program: reset ``task`` at ``seed`` and teach it with the virtual human."""
-    robot.reset_task(task, seed)
-    yield
-    twin = getattr(robot.backend, "twin", None)
-    if twin is None:
-        raise RuntimeError("the scripted demo needs the MuJoCo twin (robot backend 'twin')")
-    hand = ScriptedHand(twin, task, seed)
-    return (yield from teach_program(robot, ctx, task, seed=seed, hand=hand))
 
 
 class TeachPanel:
