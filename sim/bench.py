@@ -25,27 +25,35 @@ class BenchSimConfig:
             raise ConfigError("--seeds must be >= 1 and --steps >= 100")
 
 
-def _step_rates(steps: int) -> tuple[float, float]:
+def _step_rates(steps: int, rounds: int = 10) -> tuple[float, float]:
+    """Raw and controlled physics steps per second of the same scene and state.
+
+    The two are timed in alternating blocks and each rate is the median over blocks, so
+    that load from other processes on a shared machine hits both alike."""
     from sim.twin import Twin
 
     twin = Twin()
     twin.reset("GlassKnobOpen", 0)
     m, d = twin.model, twin.data
     snapshot = (d.qpos.copy(), d.qvel.copy())
-    # raw: the same scene and state, torques frozen at gravity compensation
-    mujoco.mj_forward(m, d)
-    d.ctrl[:7] = d.qfrc_bias[:7]
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(m, d)
-    raw = steps / (time.perf_counter() - t0)
-    d.qpos[:], d.qvel[:] = snapshot
-    mujoco.mj_forward(m, d)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        twin.physics_step()
-    controlled = steps / (time.perf_counter() - t0)
-    return raw, controlled
+    block = max(100, steps // rounds)
+    raw_rates, ctl_rates = [], []
+    for _ in range(rounds):
+        # raw: the same scene and state, torques frozen at gravity compensation
+        d.qpos[:], d.qvel[:] = snapshot
+        mujoco.mj_forward(m, d)
+        d.ctrl[:7] = d.qfrc_bias[:7]
+        t0 = time.perf_counter()
+        for _ in range(block):
+            mujoco.mj_step(m, d)
+        raw_rates.append(block / (time.perf_counter() - t0))
+        d.qpos[:], d.qvel[:] = snapshot
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        for _ in range(block):
+            twin.physics_step()
+        ctl_rates.append(block / (time.perf_counter() - t0))
+    return float(np.median(raw_rates)), float(np.median(ctl_rates))
 
 
 def _realtime_factor() -> float:

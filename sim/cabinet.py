@@ -75,8 +75,7 @@ class DoorModel:
             self.qpos_adr[key] = int(model.jnt_qposadr[jid])
             self.dof_adr[key] = int(model.jnt_dofadr[jid])
             self.body_id[key] = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, door.body)
-        self._dofs = np.array(list(self.dof_adr.values()))
-        self._qadr = np.array(list(self.qpos_adr.values()))
+        self._pairs = [(self.qpos_adr[k], self.dof_adr[k]) for k in DOORS]
 
     def lock(self, door: str, locked: bool) -> None:
         """Hold ``door`` shut (an equality constraint), e.g. to calibrate against its handle."""
@@ -97,9 +96,11 @@ class DoorModel:
 
     def apply_springs(self) -> None:
         """Write the spring torques into ``qfrc_applied`` (call before mj_step2)."""
-        theta = self.data.qpos[self._qadr]
-        torque = -self.spring.stiffness * np.clip(self.spring.region - theta, 0.0, None)
-        self.data.qfrc_applied[self._dofs] = torque
+        k, region = self.spring.stiffness, self.spring.region
+        qpos, qfrc = self.data.qpos, self.data.qfrc_applied
+        for qadr, dof in self._pairs:  # plain floats: this runs every physics step
+            theta = qpos[qadr]
+            qfrc[dof] = -k * (region - theta) if theta < region else 0.0
 
     def hinge_frame(self, door: str) -> tuple[np.ndarray, np.ndarray]:
         """World position and rotation of the door body (the hinge) now."""

@@ -58,8 +58,9 @@ class ImpedanceController:
 
     Per-step cost matters (the controller runs 500 times per simulated second), so the
     arrays are views bound to ``data`` once and the null-space projector
-    J^T (J J^T)^-1 J is refreshed every ``projector_every`` steps (the arm moves
-    less than 0.1 mm between refreshes at the speeds it is commanded to).
+    J^T (J J^T)^-1 J and the joint-space damping J^T D J are refreshed every
+    ``projector_every`` steps (20 ms; the Jacobian barely changes in that time at the
+    speeds the arm is commanded to), while the stiffness term uses each step's Jacobian.
     """
 
     def __init__(
@@ -68,7 +69,7 @@ class ImpedanceController:
         data: mujoco.MjData,
         gains: ImpedanceGains = STIFF,
         site: str = "tool",
-        projector_every: int = 5,
+        projector_every: int = 10,
     ) -> None:
         self.model = model
         self.data = data
@@ -77,12 +78,16 @@ class ImpedanceController:
             raise ValueError(f"model has no site named {site!r}")
         self.projector_every = max(1, int(projector_every))
         self._jac_full = np.zeros((6, model.nv))
-        self._jac = self._jac_full[:, :ARM_DOF]
+        self._jac = np.zeros((6, ARM_DOF))  # contiguous copy: matmuls on a strided view are slower
         self._quat = np.zeros(4)
         self._err_rot = np.zeros(3)
         self._err = np.zeros(6)
         self._wrench = np.zeros(6)
-        self._proj = np.zeros((ARM_DOF, ARM_DOF))
+        self._eye = np.eye(ARM_DOF)
+        self._reg = 1e-6 * np.eye(6)
+        self._damp = np.zeros((ARM_DOF, ARM_DOF))
+        self._spring = np.zeros((ARM_DOF, ARM_DOF))
+        self._spring_q0 = np.zeros(ARM_DOF)
         self._count = 0
         self._qpos = data.qpos[:ARM_DOF]
         self._qvel = data.qvel[:ARM_DOF]
@@ -113,22 +118,25 @@ class ImpedanceController:
         return err
 
     def compute(self) -> np.ndarray:
-        """(7,) joint torques in Nm (before actuator clipping)."""
+        """(7,) joint torques in Nm (before actuator clipping).
+
+        tau = J^T K e - (J^T D J + N Dq) qdot + N Kq (q0 - q) + c, where the two matrices
+        in brackets are refreshed with the projector (every ``projector_every`` steps)
+        and J^T K e uses this step's Jacobian."""
         jf = self._jac_full
         mujoco.mj_jacSite(self.model, self.data, jf[:3], jf[3:], self.site_id)
         jac = self._jac
-        qd = self._qvel
-        wrench = self._wrench
-        np.multiply(self._k, self.pose_error(), out=wrench)
-        wrench -= self._d * (jac @ qd)
-        tau = jac.T @ wrench
-        tau += self._bias
-        tau_null = self._kq * (self.null_target - self._qpos) - self._dq * qd
+        np.copyto(jac, jf[:, :ARM_DOF])
         if self._count % self.projector_every == 0:
-            jjt = jac @ jac.T
-            jjt[np.diag_indices(6)] += 1e-6
-            self._proj = jac.T @ np.linalg.solve(jjt, jac)
+            jjt = jac @ jac.T + self._reg
+            null = self._eye - jac.T @ np.linalg.solve(jjt, jac)
+            self._damp = (jac.T * self._d) @ jac + null * self._dq
+            self._spring = null * self._kq
+            self._spring_q0 = self._spring @ self.null_target
         self._count += 1
-        tau += tau_null
-        tau -= self._proj @ tau_null
+        tau = jac.T @ np.multiply(self._k, self.pose_error(), out=self._wrench)
+        tau += self._bias
+        tau += self._spring_q0
+        tau -= self._damp @ self._qvel
+        tau -= self._spring @ self._qpos
         return tau

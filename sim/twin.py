@@ -77,6 +77,7 @@ class Twin:
         self.dt = float(m.opt.timestep)
         self.substeps = max(1, round(1.0 / (config.control_hz * self.dt)))
         self.controller = ImpedanceController(m, self.data, STIFF)
+        self._ctrl = self.data.ctrl[:7]  # a view: written every physics step
         self.doors = DoorModel(m, self.data, config.spring)
         self.tool_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, scene.TOOL_SITE)
         self.hand_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, scene.HAND_BODY)
@@ -92,6 +93,7 @@ class Twin:
         self.seed: int | None = None
         self.step_count = 0
         self._hand_wrench = np.zeros(6)
+        self._hand_idle = False
         self._hand_target: tuple[np.ndarray, np.ndarray] | None = None
         self._max_closing = {k: 0.0 for k in DOORS}
         self._renderer: mujoco.Renderer | None = None
@@ -207,6 +209,7 @@ class Twin:
         self.set_freedrive(False)
         self._hand_wrench[:] = 0.0
         self._hand_target = None
+        self._hand_idle = False
         self.step_count = 0
         self.sts_mode = "tactile"
         if self._sts is not None:
@@ -236,18 +239,21 @@ class Twin:
         if w.shape != (6,) or not np.all(np.isfinite(w)):
             raise ActionError("hand force must be 3 finite values in N (and torque 3 in Nm)")
         self._hand_wrench[:] = w
+        self._hand_idle = False
 
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """A hand holding the wrist and pulling the tool toward ``pos`` (m, world) and
         ``quat`` through a spring-damper (TwinConfig.hand_*); None lets go."""
         if pos is None:
             self._hand_target = None
+            self._hand_idle = False  # clear the last spring force on the next step
             return
         p = np.asarray(pos, float)
         q = self.tool_pose()[1] if quat is None else quat_normalize(np.asarray(quat, float))
         if p.shape != (3,) or not np.all(np.isfinite(p)) or not np.all(np.isfinite(q)):
             raise ActionError("hand target must be a finite position (3,) in m and quaternion (4,)")
         self._hand_target = (p, q)
+        self._hand_idle = False
 
     def set_desired_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Set the carrot (tool frame pose, world). Refuses non-finite input; the arm holds."""
@@ -319,11 +325,12 @@ class Twin:
         for k in self._max_closing:
             self._max_closing[k] = 0.0
         dof = self.doors.dof_adr
+        ctrl = self._ctrl
         for _ in range(self.substeps):
             mujoco.mj_step1(m, d)
             self.doors.apply_springs()
             self._apply_hand()
-            d.ctrl[:7] = self.controller.compute()
+            np.copyto(ctrl, self.controller.compute())
             mujoco.mj_step2(m, d)
             for k, adr in dof.items():
                 closing = -d.qvel[adr]
@@ -337,14 +344,18 @@ class Twin:
         mujoco.mj_step1(m, d)
         self.doors.apply_springs()
         self._apply_hand()
-        d.ctrl[:7] = self.controller.compute()
+        np.copyto(self._ctrl, self.controller.compute())
         mujoco.mj_step2(m, d)
 
     def _apply_hand(self) -> None:
         xfrc = self.data.xfrc_applied[self.hand_body]
-        xfrc[:] = self._hand_wrench
         if self._hand_target is None:
+            if self._hand_idle:
+                return
+            xfrc[:] = self._hand_wrench
+            self._hand_idle = not self._hand_wrench.any()
             return
+        xfrc[:] = self._hand_wrench
         c = self.config
         pos, quat = self.tool_pose()
         vel = np.zeros(6)
