@@ -52,7 +52,8 @@ Q_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 class TwinConfig:
     """Settings of the twin. Caps are per 10 Hz step (the released system's values)."""
 
-    control_hz: float = 10.0
+    control_hz: float = 10.0  # the policy interface
+    controller_hz: float = 500.0  # the impedance controller (torques held between updates)
     max_step_trans: float = 0.05  # m, cap on the norm of an action's translation
     max_step_rot: float = 0.08  # rad, cap on the norm of an action's rotation
     hand_stiffness: float = 300.0  # N/m, the "hand" spring pulling the wrist in teach
@@ -76,6 +77,8 @@ class Twin:
         m = self.model
         self.dt = float(m.opt.timestep)
         self.substeps = max(1, round(1.0 / (config.control_hz * self.dt)))
+        self.control_every = max(1, round(1.0 / (config.controller_hz * self.dt)))
+        self._physics_count = 0
         self.controller = ImpedanceController(m, self.data, STIFF)
         self._ctrl = self.data.ctrl[:7]  # a view: written every physics step
         self.doors = DoorModel(m, self.data, config.spring)
@@ -197,6 +200,7 @@ class Twin:
         self._reset_state(q)
 
     def _reset_state(self, q: np.ndarray) -> None:
+        self._physics_count = 0
         self.data.qpos[:7] = q
         self.data.qvel[:] = 0.0
         self.data.xfrc_applied[:] = 0.0
@@ -321,17 +325,12 @@ class Twin:
     # ----------------------------------------------------------------- stepping
     def step_control(self) -> None:
         """Advance one policy period (1 / control_hz s) of physics under the controller."""
-        m, d = self.model, self.data
+        d = self.data
         for k in self._max_closing:
             self._max_closing[k] = 0.0
         dof = self.doors.dof_adr
-        ctrl = self._ctrl
         for _ in range(self.substeps):
-            mujoco.mj_step1(m, d)
-            self.doors.apply_springs()
-            self._apply_hand()
-            np.copyto(ctrl, self.controller.compute())
-            mujoco.mj_step2(m, d)
+            self.physics_step()
             for k, adr in dof.items():
                 closing = -d.qvel[adr]
                 if closing > self._max_closing[k]:
@@ -339,12 +338,15 @@ class Twin:
         self.step_count += 1
 
     def physics_step(self) -> None:
-        """One controlled physics step (for benchmarks and fine-grained tests)."""
+        """One physics step; the controller's torques are recomputed every
+        ``control_every`` steps (500 Hz) and held in between, as on the real robot."""
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
         self.doors.apply_springs()
         self._apply_hand()
-        np.copyto(self._ctrl, self.controller.compute())
+        if self._physics_count % self.control_every == 0:
+            np.copyto(self._ctrl, self.controller.compute())
+        self._physics_count += 1
         mujoco.mj_step2(m, d)
 
     def _apply_hand(self) -> None:

@@ -4,9 +4,10 @@
   <include file="cabinet.xml"/>
 
   <compiler angle="radian" autolimits="true"/>
-  <!-- 2 ms physics; elliptic friction cones and noslip iterations keep a stuck
-       finger from creeping along the handle -->
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" noslip_iterations="4"
+  <!-- 1 ms physics under a 500 Hz controller (sim/twin.py holds its torques for two
+       steps); elliptic friction cones and noslip iterations keep a stuck finger from
+       creeping along the handle -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" noslip_iterations="4"
       impratio="1">
     <flag warmstart="enable"/>
   </option>
