@@ -1,4 +1,4 @@
-"""Cartesian impedance control of the Panda, evaluated every physics step (500 Hz).
+"""Cartesian impedance control of the Panda at 500 Hz (sim/twin.py calls it every other 1 ms step).
 
     tau = J^T (K e - D xdot) + N (Kq (q0 - q) - Dq qdot) + c(q, qdot)
 

@@ -3,8 +3,8 @@
 One :class:`Twin` owns one MjModel/MjData and one renderer. It is not thread-safe:
 only the thread that created it may call it (the backend's rig thread).
 
-Time: the physics step is the model's timestep (2 ms); the controller runs every
-physics step (500 Hz); the policy interface runs at 10 Hz (:meth:`step_control`
+Time: the physics step is the model's timestep (1 ms); the controller recomputes its
+torques every other step (500 Hz, held between); the policy interface runs at 10 Hz (:meth:`step_control`
 advances 0.1 s). Frames and units are in the module docstrings of ``sim``: world z
 up, the tool frame is the STS membrane (site ``tool``, +z out of the membrane),
 quaternions wxyz.
@@ -80,7 +80,7 @@ class Twin:
         self.control_every = max(1, round(1.0 / (config.controller_hz * self.dt)))
         self._physics_count = 0
         self.controller = ImpedanceController(m, self.data, STIFF)
-        self._ctrl = self.data.ctrl[:7]  # a view: written every physics step
+        self._ctrl = self.data.ctrl[:7]  # a view: written at each controller update
         self.doors = DoorModel(m, self.data, config.spring)
         self.tool_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, scene.TOOL_SITE)
         self.hand_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, scene.HAND_BODY)
