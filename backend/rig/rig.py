@@ -169,8 +169,8 @@ class Rig:
         )
         try:
             deadline = time.monotonic()
-            wall_period = core.period_s / self.config.speed
             while not self._stopping.is_set():
+                wall_period = core.period_s / self.config.speed  # config may be replaced live
                 if self.config.realtime:
                     deadline += wall_period
                     self._drain(core, deadline)

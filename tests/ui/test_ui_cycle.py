@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import pytest
@@ -36,6 +37,13 @@ def _some_steps_in(rig) -> None:
     wait_until(lambda: rig.program is not None and rig.program.progress >= 0.04, 30, "replay steps")
 
 
+def _rig_speed(rig, speed: float) -> None:
+    """Run the rig at ``speed`` times real time from its next period on. The replays
+    run at 1x so that a click, which a loaded CI machine may take a second or two to
+    deliver, lands while the replay is still running (at 6x a replay lasts ~1 s)."""
+    rig.config = dataclasses.replace(rig.config, speed=speed)
+
+
 def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     studio = ui_studio[0]
     store = studio.store
@@ -54,6 +62,7 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     shot(page, "cycle-1-taught")
 
     # Replay: start, then press the Mode switch button while it runs
+    _rig_speed(studio.rig, 1.0)
     tab(page, "Replay")
     expect(field(page, "Raw demo")).to_have_value(re.compile(rf"^#{raw.id} "), timeout=10_000)
     click(page, "Start replay")
@@ -87,6 +96,7 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     click(page, "Discard")
     wait_text(page, "discarded (discarded: human error)", timeout=10)
     assert st.get_episode(store, episode_id=second.id).deleted_reason == "discarded: human error"
+    _rig_speed(studio.rig, 6.0)
 
     # Review: the kept replay, scrubbed to its last step
     tab(page, "Review")
