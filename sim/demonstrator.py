@@ -24,9 +24,9 @@ from sim.tasks import (
     CLOSED_ANGLE,
     MAX_STEPS,
     OPEN_ANGLE,
+    EpisodeJudge,
     Outcome,
     get_task,
-    judge,
     tool_quat_for_press,
 )
 from sim.transforms import quat_mul, rotvec_to_quat
@@ -173,19 +173,18 @@ class ScriptedDemonstrator:
         human.start(twin, task, seed)
         twin.set_freedrive(True)
         result = DemoResult(task, seed, twin.q())
-        history: list[dict] = []
+        verdicts = EpisodeJudge(spec)
         outcome = Outcome(False, False, "")
         for i in range(MAX_STEPS):
             twin.set_hand_target(*human.target(twin))
             twin.step_control()
             truth = twin.ground_truth()
-            history.append({**truth, "contact": truth["handle_contact"]})
             pos, tq = twin.tool_pose()
             step_rec = DemoStep(i, human.phase, twin.q(), pos, tq, truth)
             result.steps.append(step_rec)
             if on_step is not None:
                 on_step(step_rec)
-            outcome = judge(spec, history, final=i == MAX_STEPS - 1)
+            outcome = verdicts.add(truth, final=i == MAX_STEPS - 1)
             if outcome.done and (human.phase == "release" or not outcome.success):
                 break
         twin.set_hand_target(None)

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from sim.errors import ActionError
-from sim.tasks import MAX_STEPS, Outcome, get_task, judge
+from sim.tasks import MAX_STEPS, EpisodeJudge, Outcome, get_task
 from sim.transforms import quat_conj, quat_mul, quat_to_mat
 from sim.twin import Twin, TwinConfig
 
@@ -41,7 +41,7 @@ class StsEnv:
         self.spec = get_task(task)
         self.twin = twin if twin is not None else Twin(TwinConfig())
         self.render = render
-        self._history: list[dict] = []
+        self._judge = EpisodeJudge(self.spec)
         self._start: tuple[np.ndarray, np.ndarray] | None = None
         self.outcome = Outcome(False, False, "")
 
@@ -50,7 +50,7 @@ class StsEnv:
         mode = (options or {}).get("sts_mode", "visual")
         self.twin.set_sts_mode(mode)
         self._start = self.twin.tool_pose()
-        self._history = []
+        self._judge = EpisodeJudge(self.spec)
         self.outcome = Outcome(False, False, "")
         return self._observe(), {"truth": self.twin.ground_truth(), "start_q": self.twin.q()}
 
@@ -65,9 +65,8 @@ class StsEnv:
             self.twin.set_sts_mode("tactile" if a[6] > 0 else "visual")
         self.twin.step_control()
         truth = self.twin.ground_truth()
-        self._history.append({**truth, "contact": truth["handle_contact"]})
-        n = len(self._history)
-        self.outcome = judge(self.spec, self._history, final=n >= MAX_STEPS)
+        n = len(self._judge.history) + 1
+        self.outcome = self._judge.add(truth, final=n >= MAX_STEPS)
         terminated = self.outcome.done and n < MAX_STEPS
         truncated = n >= MAX_STEPS
         reward = 1.0 if (self.outcome.done and self.outcome.success) else 0.0

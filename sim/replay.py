@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from sim.tasks import MAX_STEPS, Outcome, get_task, judge
+from sim.tasks import MAX_STEPS, EpisodeJudge, Outcome, get_task
 from sim.twin import Twin
 
 
@@ -26,19 +26,18 @@ def replay_poses(
     10 Hz step from ``start_q``; return the per-step ground truth and the verdict."""
     spec = get_task(task)
     twin.reset_to_joints(start_q, task=task)
-    history: list[dict] = []
+    verdicts = EpisodeJudge(spec)
     outcome = Outcome(False, False, "")
     for i, (pos, quat) in enumerate(poses[:MAX_STEPS]):
         twin.set_desired_pose(pos, quat)
         twin.step_control()
         truth = twin.ground_truth()
-        history.append({**truth, "contact": truth["handle_contact"]})
         if on_step is not None:
             on_step(i, truth)
-        outcome = judge(spec, history, final=i == len(poses) - 1 or i == MAX_STEPS - 1)
+        outcome = verdicts.add(truth, final=i == len(poses) - 1 or i == MAX_STEPS - 1)
         if outcome.done:
             break
-    return history, outcome
+    return verdicts.history, outcome
 
 
 def mean_normal_force(history: Sequence[dict], mask: Sequence[bool] | None = None) -> float:

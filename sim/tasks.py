@@ -97,6 +97,19 @@ class Outcome:
     reason: str
 
 
+class EpisodeJudge:
+    """Keeps one episode's per-step ground truth (``Twin.ground_truth()`` dicts) and
+    judges it after every step: ``outcome = judge.add(truth, final)``."""
+
+    def __init__(self, spec: TaskSpec) -> None:
+        self.spec = spec
+        self.history: list[dict] = []
+
+    def add(self, truth: dict, final: bool) -> Outcome:
+        self.history.append({**truth, "contact": truth["handle_contact"]})
+        return judge(self.spec, self.history, final)
+
+
 def judge(spec: TaskSpec, history: list[dict], final: bool) -> Outcome:
     """Decide success from the per-step ground truth so far.
 

@@ -80,10 +80,3 @@ def pose7(snap: Snapshot) -> np.ndarray:
 def wrench4(snap: Snapshot) -> np.ndarray:
     """F~ of a snapshot, zeros when there is none (visual mode)."""
     return np.zeros(4) if snap.wrench is None else np.asarray(snap.wrench, float)
-
-
-def judge_snapshots(task: str, truths: list[dict], final: bool):
-    """The twin's verdict from per-step ground truth (see sim.tasks.judge)."""
-    from sim.tasks import get_task, judge
-
-    return judge(get_task(task), [{**t, "contact": t["handle_contact"]} for t in truths], final)

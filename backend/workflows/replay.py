@@ -23,7 +23,8 @@ import numpy as np
 
 from backend.workflows.calibration import Calibration
 from backend.workflows.force_matching import matched_poses
-from backend.workflows.headless import judge_snapshots, pose7, wrench4
+from backend.workflows.headless import pose7, wrench4
+from sim.tasks import EpisodeJudge, get_task
 from sim.transforms import tool_delta_between
 
 LabelSource = Literal["operator", "copy", "first_contact", "tactile", "visual"]
@@ -136,7 +137,7 @@ def replay_program(
         ),
     )
     prev = pose7(start)
-    truths: list[dict] = []
+    verdicts = EpisodeJudge(get_task(raw.task))
     wrench: list[np.ndarray] = []
     outcome, reason = "unknown", None
     switched: int | None = None
@@ -161,8 +162,7 @@ def replay_program(
             wrench.append(wrench4(snap))
             ctx.report((t + 1) / len(poses), f"replaying step {t + 1} of {len(poses)}")
             if snap.truth is not None:
-                truths.append(snap.truth)
-                verdict = judge_snapshots(raw.task, truths, final=t == len(poses) - 1)
+                verdict = verdicts.add(snap.truth, final=t == len(poses) - 1)
                 if verdict.done:
                     outcome, reason = (
                         ("success", None) if verdict.success else ("failure", verdict.reason)

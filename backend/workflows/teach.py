@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backend.workflows.headless import judge_snapshots, pose7
-from sim.tasks import MAX_STEPS, get_task
+from backend.workflows.headless import pose7
+from sim.tasks import MAX_STEPS, EpisodeJudge, get_task
 from studio.configs import ConfigError
 
 
@@ -65,7 +65,7 @@ def teach_program(
     ctx.reset_sts_reference()
     yield
     origin = ctx.state
-    truths: list[dict] = []
+    verdicts = EpisodeJudge(spec)
     steps, waited = 0, 0
     outcome, reason = "unknown", None
     episode_id = None
@@ -99,8 +99,7 @@ def teach_program(
             steps += 1
             ctx.report(steps / settings.max_steps, f"teaching: {steps} steps")
             if snap.truth is not None and outcome == "unknown":
-                truths.append(snap.truth)
-                verdict = judge_snapshots(task, truths, final=steps >= settings.max_steps)
+                verdict = verdicts.add(snap.truth, final=steps >= settings.max_steps)
                 if verdict.done:
                     outcome, reason = (
                         ("success", None) if verdict.success else ("failure", verdict.reason)
