@@ -109,10 +109,7 @@ class Twin:
         """Put the doors in the task's start state and the tool at the seeded start pose."""
         spec = get_task(task)
         mujoco.mj_resetData(self.model, self.data)
-        for key in DOORS:
-            self.doors.lock(key, False)
-        for key in DOORS:
-            self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
+        self._set_doors(spec)
         self.data.qpos[:7] = Q_SEED
         mujoco.mj_forward(self.model, self.data)
         pos, quat = self.nominal_start_pose(spec)
@@ -121,6 +118,12 @@ class Twin:
         q = solve_ik(self.model, pos, quat, q_nominal, iters=500)
         self.task, self.seed = spec, int(seed)
         self._reset_state(q)
+
+    def _set_doors(self, spec: TaskSpec) -> None:
+        """Unlocked doors, the task's door at its start angle, the other one closed."""
+        for key in DOORS:
+            self.doors.lock(key, False)
+            self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
 
     def _nominal_joints(self, spec: TaskSpec, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
         """IK of the task's nominal start pose, cached per task: of a few deterministic
@@ -194,8 +197,7 @@ class Twin:
         mujoco.mj_resetData(self.model, self.data)
         if task is not None:
             spec = get_task(task)
-            for key in DOORS:
-                self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
+            self._set_doors(spec)
             self.task = spec
         self._reset_state(q)
 

@@ -316,21 +316,19 @@ class ReviewPanel:
         if not reason:
             self.manage_error.show("give a reason for deleting the episode")
             return
-        try:
-            st.delete_episode(self.session.store, episode_id=self.current.id, reason=reason)
-        except st.StoreError as exc:
-            self.manage_error.show(str(exc))
-            return
-        self.manage_error.clear()
-        self.open(self.current.id)
-        self.session.app.broadcast_refresh("episodes")
+        self._change(lambda ep: st.delete_episode(self.session.store, episode_id=ep, reason=reason))
 
     def _restore(self) -> None:
         if self.current is None:
             self.manage_error.show("open an episode first")
             return
+        self._change(lambda ep: st.restore_episode(self.session.store, episode_id=ep))
+
+    def _change(self, action) -> None:
+        """Apply a store change to the open episode, reopen it and tell every browser."""
+        assert self.current is not None
         try:
-            st.restore_episode(self.session.store, episode_id=self.current.id)
+            action(self.current.id)
         except st.StoreError as exc:
             self.manage_error.show(str(exc))
             return
