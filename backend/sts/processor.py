@@ -227,7 +227,7 @@ class StsProcessor:
             depth = np.full(len(ref), 0.0)
             wrench, centre = np.zeros(4), ref.mean(axis=0)
         else:
-            depth = self._depth.depth(tracked)
+            depth = self._depth.depth(markers)
             wrench, centre = compute_wrench(ref, step.displacement, depth)
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
         contact = self._contact.update(mean_disp)

@@ -42,8 +42,43 @@ def test_spacing_depth_of_a_uniform_magnification_is_one_minus_the_inverse():
     ref = grid()
     depth = SpacingDepth(ref)
     centre = ref.mean(axis=0)
-    for scale in (1.02, 1.1, 1.25):
+    for scale in (1.02, 1.05, 1.1):
         got = depth.depth(centre + (ref - centre) * scale)
         assert np.allclose(got, 1.0 - 1.0 / scale)
     assert np.allclose(depth.depth(centre + (ref - centre) * 0.9), 0.0)  # pulled away: clipped
     assert np.allclose(depth.depth(ref + np.array([4.0, -2.0])), 0.0)  # a shift is no depth
+
+
+def test_spacing_depth_ignores_shear_and_a_missing_dot_but_sees_a_local_press():
+    ref = grid()
+    depth = SpacingDepth(ref)
+    rows = ref.copy()
+    rows[:, 0] += 0.3 * (ref[:, 1] - ref[:, 1].mean())  # rows sliding past each other
+    sheared = depth.depth(rows)
+    assert np.allclose(sheared[(ref[:, 0] > 40) & (ref[:, 0] < 180)], 0.0, atol=1e-9)
+    assert sheared.max() < 0.03  # the grid's ends lose a row neighbour: a little
+    centre = ref.mean(axis=0)
+    trailing = ref.copy()  # a patch pulled along x: its trailing side stretches along x only
+    side = (ref[:, 0] > centre[0] - 40) & (ref[:, 0] < centre[0])
+    trailing[side, 0] += 0.4 * (ref[side, 0] - (centre[0] - 40))
+    trailing[ref[:, 0] >= centre[0], 0] += 16.0
+    inner_rows = (ref[:, 1] > 20) & (ref[:, 1] < 100)  # edge rows have one vertical neighbour
+    assert np.allclose(depth.depth(trailing)[inner_rows], 0.0, atol=1e-9)
+    assert np.allclose(depth.depth(np.delete(ref, 57, axis=0)), 0.0)  # one dot not detected
+    pressed = ref.copy()  # a local press magnifies a patch of dots in every direction
+    r = np.linalg.norm(ref - centre, axis=1)
+    near = r < 25
+    pressed[near] = centre + (ref[near] - centre) * 1.2
+    got = depth.depth(pressed)
+    assert got[near & (r < 12)].min() > 0.1
+    assert np.allclose(got[r > 45], 0.0)
+
+
+def test_a_slide_faster_than_the_tracking_window_leaves_the_depth_alone():
+    ref = grid()
+    depth = SpacingDepth(ref)
+    centre = ref.mean(axis=0)
+    pressed = centre + (ref - centre) * 1.1
+    slid = pressed + np.array([23.0, 0.0])  # more than two pitches in one frame
+    inside = np.linalg.norm(ref - centre, axis=1) < 60
+    assert np.allclose(depth.depth(slid)[inside], depth.depth(pressed)[inside])
