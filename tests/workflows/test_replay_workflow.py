@@ -66,11 +66,9 @@ def test_force_matched_replay_reproduces_the_demo_force_and_plain_replay_does_no
     plain = rig.run(replay_program, raw, switch_at=switch)
     fm_err = force_error(raw.wrench, raw.contact, fm.wrench)
     plain_err = force_error(raw.wrench, raw.contact, plain.wrench)
-    # DESIGN asks for 20 %; the twin reaches 15-40 % (see the issue note: the 5 px
-    # tracker loses dots when the shear load changes by more than ~1 N in a frame, which
-    # biases F~z), so this checks the gain force matching must always give
-    assert fm_err < 0.5, fm_err
-    assert plain_err > fm_err + 0.15, (fm_err, plain_err)
+    print(f"{task}: F~z error force-matched {fm_err:.3f}, plain {plain_err:.3f}")
+    assert fm_err < 0.2, fm_err  # DESIGN section 6: within 20 % in contact
+    assert plain_err > fm_err + 0.25, (fm_err, plain_err)  # plain: markedly worse
     assert fm.outcome == "success"
 
 
