@@ -4,7 +4,7 @@ One pipeline for the simulated sensor and real STS recordings (DESIGN.md section
 
 - :mod:`backend.sts.config`: :class:`StsConfig`, per-sensor settings (JSON round-trip), presets;
 - :mod:`backend.sts.markers`: frame checks, homography warp, dot detection;
-- :mod:`backend.sts.depth`: medial-axis (Voronoi) marker spacing and per-marker depth;
+- :mod:`backend.sts.depth`: per-marker depth from the dots' spacing (distance to the medial axis);
 - :mod:`backend.sts.tracker`: reference, dead-band, tracking, outlier rejection, low-pass;
 - :mod:`backend.sts.wrench`: F~ = (Fx, Fy, Fz, tau_z) and the contact flag;
 - :mod:`backend.sts.processor`: :class:`StsProcessor`, the per-frame entry point;

@@ -31,28 +31,7 @@ the tracked markers' fixed reference neighbours:
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import QhullError, Voronoi, cKDTree
-
-
-def voronoi_edges(reference: np.ndarray, max_ratio: float = 2.0) -> np.ndarray:
-    """(P, 2) int index pairs of Voronoi neighbours among ``reference`` (M, 2) px.
-
-    Pairs further apart than ``max_ratio`` times the median nearest-neighbour
-    distance are dropped: across the hull or a gap they are not neighbours on
-    the membrane.
-    """
-    m = len(reference)
-    if m < 4:
-        return np.zeros((0, 2), dtype=np.intp)
-    try:
-        pairs = Voronoi(reference).ridge_points.astype(np.intp)
-    except QhullError:  # degenerate (e.g. collinear) marker sets
-        _, idx = cKDTree(reference).query(reference, k=min(3, m))
-        pairs = np.array([(i, j) for i, row in enumerate(idx) for j in row[1:]], dtype=np.intp)
-    lengths = np.linalg.norm(reference[pairs[:, 0]] - reference[pairs[:, 1]], axis=1)
-    nn, _ = cKDTree(reference).query(reference, k=2)
-    limit = max_ratio * float(np.median(nn[:, 1]))
-    return pairs[lengths <= limit]
+from scipy.spatial import cKDTree
 
 
 def medial_distance(
