@@ -38,6 +38,29 @@ class ReplayFmConfig:
             raise ConfigError(f"unknown tasks {bad}; valid tasks: {', '.join(TASKS)}")
 
 
+def true_normal_force(store, episode_id: int) -> np.ndarray:
+    """(T,) N the twin's true normal force on the membrane per step of an episode (its
+    recorded ground truth; NaN for steps without one)."""
+    from backend import store as st
+
+    out = []
+    for step in st.get_steps(store, episode_id=episode_id):
+        wrench = (step.ground_truth or {}).get("wrench")
+        out.append(max(-float(wrench[2]), 0.0) if wrench is not None else np.nan)
+    return np.array(out)
+
+
+def relative_error(raw: np.ndarray, replay: np.ndarray, mask: np.ndarray) -> float:
+    """sum |replay - raw| / sum |raw| over ``mask`` (steps both reached)."""
+    n = min(len(raw), len(replay))
+    m = np.asarray(mask[:n], bool) & np.isfinite(raw[:n]) & np.isfinite(replay[:n])
+    if not m.any():
+        return float("nan")
+    return float(
+        np.sum(np.abs(replay[:n][m] - raw[:n][m])) / max(np.sum(np.abs(raw[:n][m])), 1e-12)
+    )
+
+
 def run(cfg: ReplayFmConfig) -> int:
     from backend import store as st
     from backend.workflows.calibrate import calibration_program, store_calibration
@@ -68,19 +91,32 @@ def run(cfg: ReplayFmConfig) -> int:
             }
             for name, fm in (("fm", True), ("nofm", False)):
                 results = replay_dataset(rig, store, raw_ids, fm=fm, labels="first_contact")
-                errors = []
+                errors, true_errors = [], []
                 for rid, res in results:
                     raw = RawDemo.from_store(store, rid)
                     errors.append(force_error(raw.wrench, raw.contact, res.wrench))
+                    if res.episode_id is not None:
+                        true_errors.append(
+                            relative_error(
+                                true_normal_force(store, rid),
+                                true_normal_force(store, res.episode_id),
+                                raw.contact,
+                            )
+                        )
                 row[f"{name}_success"] = (
                     float(np.mean([r.outcome == "success" for _, r in results])) if results else 0.0
                 )
                 row[f"{name}_force_error"] = float(np.nanmean(errors)) if errors else float("nan")
+                # the same error on the twin's true normal force: sensing vs actuation
+                row[f"{name}_true_force_error"] = (
+                    float(np.nanmean(true_errors)) if true_errors else float("nan")
+                )
             tasks[task] = row
             print(
                 f"{task:16s} raw {row['raw_success']:.0%}  FM success {row['fm_success']:.0%} "
-                f"error {row['fm_force_error']:.3f}   no-FM success {row['nofm_success']:.0%} "
-                f"error {row['nofm_force_error']:.3f}   ({row['demos']} demos)"
+                f"error {row['fm_force_error']:.3f} (true {row['fm_true_force_error']:.3f})   "
+                f"no-FM success {row['nofm_success']:.0%} error {row['nofm_force_error']:.3f} "
+                f"(true {row['nofm_true_force_error']:.3f})   ({row['demos']} demos)"
             )
     finally:
         rig.close()
