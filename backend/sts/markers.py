@@ -12,6 +12,12 @@ import numpy as np
 from backend.sts.config import StsConfig
 from backend.sts.errors import FrameFormatError
 
+#: a blob whose principal variances differ by more than this is two dots run together
+#: (two touching discs: about 5; a lone dot seen obliquely: under 1.5)
+PAIR_ELONGATION = 2.5
+#: ... provided it is also this much larger than the median blob
+PAIR_AREA = 1.3
+
 
 class MarkerDetector:
     """Finds the bright dots of a tactile frame (DESIGN.md section 5, step 1).
@@ -20,8 +26,9 @@ class MarkerDetector:
     threshold of the green channel (a pixel is a dot pixel when it is brighter
     than its Gaussian-weighted local mean by more than ``threshold_c``),
     morphological opening, connected components kept inside the area window,
-    green-weighted centroids, and markers within ``border_px`` of the edge
-    dropped (the LED ring and warp edges live there).
+    green-weighted centroids (two for a blob that is two touching dots), and
+    markers within ``border_px`` of the edge dropped (the LED ring and warp edges
+    live there).
     """
 
     def __init__(self, config: StsConfig):
@@ -101,6 +108,7 @@ class MarkerDetector:
         cy = np.bincount(lab, weights=weight * self._ys[pix], minlength=n)
         idx = np.flatnonzero(keep & (total > 0))
         pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
+        pts = self._split_pairs(pts, idx, area, lab, pix, weight)
         b = cfg.border_px
         inside = (
             (pts[:, 0] >= b)
@@ -109,6 +117,61 @@ class MarkerDetector:
             & (pts[:, 1] <= cfg.image_height - 1 - b)
         )
         return pts[inside]
+
+    def _split_pairs(
+        self,
+        pts: np.ndarray,
+        idx: np.ndarray,
+        area: np.ndarray,
+        lab: np.ndarray,
+        pix: np.ndarray,
+        weight: np.ndarray,
+    ) -> np.ndarray:
+        """Two centroids for each blob that is two dots run together (where the
+        membrane is squeezed around a press, neighbouring dots touch and threshold
+        as one): more than ``PAIR_AREA`` times the median blob's area and elongated,
+        its principal variances more than ``PAIR_ELONGATION`` apart (a lone dot, even a
+        magnified or slightly warped one, is near round). Each half of the blob, cut
+        across its major axis at the centroid, gives one centroid.
+
+        pts (K, 2) centroids of the kept components ``idx``; ``area`` per label;
+        ``lab``, ``pix``, ``weight``: label, flat index and green weight of each kept
+        pixel."""
+        a = area[idx].astype(np.float64)
+        cand = np.flatnonzero(a > PAIR_AREA * np.median(a))
+        if len(cand) == 0:
+            return pts
+        # per-label slot of the candidates; -1 for every other label
+        slot = np.full(int(area.shape[0]), -1, dtype=np.intp)
+        slot[idx[cand]] = np.arange(len(cand))
+        s = slot[lab]
+        on = s >= 0
+        s, w = s[on], weight[on]
+        dx = self._xs[pix[on]] - pts[cand[s], 0]
+        dy = self._ys[pix[on]] - pts[cand[s], 1]
+        c = len(cand)
+        tot = np.bincount(s, weights=w, minlength=c)
+        cxx = np.bincount(s, weights=w * dx * dx, minlength=c) / tot
+        cyy = np.bincount(s, weights=w * dy * dy, minlength=c) / tot
+        cxy = np.bincount(s, weights=w * dx * dy, minlength=c) / tot
+        half_tr = 0.5 * (cxx + cyy)
+        disc = np.sqrt(np.maximum(half_tr**2 - (cxx * cyy - cxy**2), 0.0))
+        pair = half_tr + disc > PAIR_ELONGATION * np.maximum(half_tr - disc, 1e-9)
+        if not pair.any():
+            return pts
+        ang = 0.5 * np.arctan2(2 * cxy, cxx - cyy)  # major axis of each candidate
+        keep = pair[s]
+        s, w, dx, dy = s[keep], w[keep], dx[keep], dy[keep]
+        half = 2 * s + ((dx * np.cos(ang[s]) + dy * np.sin(ang[s])) > 0)
+        wt = np.bincount(half, weights=w, minlength=2 * c)
+        hx = np.bincount(half, weights=w * dx, minlength=2 * c)
+        hy = np.bincount(half, weights=w * dy, minlength=2 * c)
+        halves = np.flatnonzero(wt > 0)
+        origin = pts[cand[halves // 2]]
+        split = origin + np.column_stack((hx[halves], hy[halves])) / wt[halves, None]
+        single = np.ones(len(pts), dtype=bool)
+        single[cand[pair]] = False
+        return np.concatenate((pts[single], split))
 
 
 def dot_contrast(rectified: np.ndarray, markers: np.ndarray, block: int) -> float:
