@@ -19,7 +19,7 @@ the tracked markers' fixed reference neighbours:
   side only along x and a sheared grid (rows sliding past each other) lengthens only
   its diagonal and vertical links, while each dot keeps two neighbours at the rest
   pitch. A mean over all Voronoi neighbours reads these as depth (measured on the
-  twin: F~z per newton 1.5-4x higher when the shear exceeds half the normal force);
+  twin: F~z per newton 1.5-5x higher when the shear exceeds half the normal force);
   the nearest neighbours do not.
 - it needs no marker identities: a fast shear that moves dots further between frames
   than the tracking window (the tracker then mislabels whole rows) leaves the depth
