@@ -258,16 +258,21 @@ def run_replay(cfg: ReplayConfig) -> int:
     return 0 if ids else 1
 
 
+def relative_error(raw: np.ndarray, replay: np.ndarray, mask: np.ndarray) -> float:
+    """sum |replay - raw| / sum |raw| over the ``mask`` steps (T,) that both series
+    reached and that are finite in both; NaN when there are none."""
+    n = min(len(raw), len(replay))
+    m = np.asarray(mask[:n], bool) & np.isfinite(raw[:n]) & np.isfinite(replay[:n])
+    if not m.any():
+        return float("nan")
+    a, b = raw[:n][m], replay[:n][m]
+    return float(np.sum(np.abs(b - a)) / max(np.sum(np.abs(a)), 1e-12))
+
+
 def force_error(
     raw_wrench: np.ndarray, raw_contact: np.ndarray, replay_wrench: np.ndarray
 ) -> float:
     """Relative error of the replay's F~z against the raw demo's over the raw demo's
     in-contact steps: sum |F~z_rep - F~z_raw| / sum |F~z_raw| (steps the replay did not
     reach, because it ended early, are left out)."""
-    n = min(len(raw_wrench), len(replay_wrench))
-    mask = np.asarray(raw_contact[:n], bool)
-    if not mask.any():
-        return float("nan")
-    raw = raw_wrench[:n, 2][mask]
-    rep = replay_wrench[:n, 2][mask]
-    return float(np.sum(np.abs(rep - raw)) / max(np.sum(np.abs(raw)), 1e-12))
+    return relative_error(raw_wrench[:, 2], replay_wrench[:, 2], raw_contact)

@@ -50,21 +50,10 @@ def true_normal_force(store, episode_id: int) -> np.ndarray:
     return np.array(out)
 
 
-def relative_error(raw: np.ndarray, replay: np.ndarray, mask: np.ndarray) -> float:
-    """sum |replay - raw| / sum |raw| over ``mask`` (steps both reached)."""
-    n = min(len(raw), len(replay))
-    m = np.asarray(mask[:n], bool) & np.isfinite(raw[:n]) & np.isfinite(replay[:n])
-    if not m.any():
-        return float("nan")
-    return float(
-        np.sum(np.abs(replay[:n][m] - raw[:n][m])) / max(np.sum(np.abs(raw[:n][m])), 1e-12)
-    )
-
-
 def run(cfg: ReplayFmConfig) -> int:
     from backend import store as st
     from backend.workflows.calibrate import calibration_program, store_calibration
-    from backend.workflows.cli import collect_demos, force_error, replay_dataset
+    from backend.workflows.cli import collect_demos, force_error, relative_error, replay_dataset
     from backend.workflows.headless import HeadlessRig
     from backend.workflows.replay import RawDemo
 
@@ -89,19 +78,19 @@ def run(cfg: ReplayFmConfig) -> int:
                 "raw_success": len(raw_ids) / len(demos),
                 "demos": len(raw_ids),
             }
+            # each raw demo read once, for both replay settings
+            raws = {rid: RawDemo.from_store(store, rid) for rid in raw_ids}
+            raw_truth = {rid: true_normal_force(store, rid) for rid in raw_ids}
             for name, fm in (("fm", True), ("nofm", False)):
                 results = replay_dataset(rig, store, raw_ids, fm=fm, labels="first_contact")
                 errors, true_errors = [], []
                 for rid, res in results:
-                    raw = RawDemo.from_store(store, rid)
+                    raw = raws[rid]
                     errors.append(force_error(raw.wrench, raw.contact, res.wrench))
                     if res.episode_id is not None:
+                        replay_truth = true_normal_force(store, res.episode_id)
                         true_errors.append(
-                            relative_error(
-                                true_normal_force(store, rid),
-                                true_normal_force(store, res.episode_id),
-                                raw.contact,
-                            )
+                            relative_error(raw_truth[rid], replay_truth, raw.contact)
                         )
                 row[f"{name}_success"] = (
                     float(np.mean([r.outcome == "success" for _, r in results])) if results else 0.0
