@@ -69,17 +69,18 @@ class SpacingDepth:
         #: to ~10 % (the dots moving apart) every rest position has one or more
         self.sample_radius = float(1.6 * np.median(d0)) if len(d0) else 0.0
 
-    def depth(self, detections: np.ndarray) -> np.ndarray:
+    def depth(self, detections: np.ndarray, tree: cKDTree | None = None) -> np.ndarray:
         """(M,) dimensionless depth ``max(1 - d0 / d, depth_min)`` at each reference
         marker from this frame's (K, 2) px detections: the median over the detections
         within ``sample_radius`` of its rest position (a median so that a lone dot
         whose neighbours merged or left the image, and so seem far, does not read as a
-        press); ``depth_min`` where there are none."""
+        press); ``depth_min`` where there are none. ``tree``: a cKDTree of the
+        detections, if the caller has one."""
         out = np.full(self.m, self.depth_min)
         pts = np.asarray(detections, dtype=np.float64).reshape(-1, 2)
         if len(pts) < 2 or self._tree is None:
             return out
-        tree = cKDTree(pts)
+        tree = tree if tree is not None else cKDTree(pts)
         d = medial_distance(pts, self.neighbours, tree)
         # d0 of the reference marker nearest each detection: the pitch varies over the
         # image (perspective), so compare like with like

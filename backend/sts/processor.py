@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from backend.sts.config import StsConfig
 from backend.sts.depth import SpacingDepth
@@ -220,14 +221,15 @@ class StsProcessor:
                 log.debug("frame not usable as reference: %s", exc)
                 return self._empty(markers, t0)
         assert self._tracker is not None and self._depth is not None
-        step = self._tracker.step(markers)
+        tree = cKDTree(markers) if len(markers) else None  # one tree for tracking and depth
+        step = self._tracker.step(markers, tree)
         ref = self._tracker.reference
         tracked = ref + step.displacement
         if step.deadband_reset or new_reference:
             depth = np.full(len(ref), 0.0)
             wrench, centre = np.zeros(4), ref.mean(axis=0)
         else:
-            depth = self._depth.depth(markers)
+            depth = self._depth.depth(markers, tree)
             wrench, centre = compute_wrench(ref, step.displacement, depth)
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
         contact = self._contact.update(mean_disp)

@@ -87,14 +87,15 @@ class MarkerTracker:
         w /= w.sum(axis=1, keepdims=True)
         return np.einsum("mk,mkd->md", w, disp[self.neighbours])
 
-    def step(self, detections: np.ndarray) -> TrackStep:
-        """Advance by one frame of (K, 2) px detections."""
+    def step(self, detections: np.ndarray, tree: cKDTree | None = None) -> TrackStep:
+        """Advance by one frame of (K, 2) px detections (``tree``: their cKDTree, if
+        the caller has one)."""
         cfg = self.config
         ref = self.reference
         m = len(ref)
         if len(detections) == 0:
             return TrackStep(self.filtered.copy(), np.zeros(m, dtype=bool), False, 0)
-        tree = cKDTree(detections)
+        tree = tree if tree is not None else cKDTree(detections)
         to_ref = _nearest_unique(tree, ref, cfg.reference_match_px)
         hit = to_ref >= 0
         if hit.sum() * 2 >= m:
