@@ -151,16 +151,12 @@ class ReplayPanel:
     def _discard(self) -> None:
         if self._episode is None:
             return
-        reason = f"discarded: {self.reason.value}"
-        try:
-            st.delete_episode(self.session.store, episode_id=self._episode, reason=reason)
-        except st.StoreError as exc:
-            self.session.error(exc, "Discard failed")
+        reason = self.session.discard_episode(self._episode, self.reason.value)
+        if reason is None:
             return
         self.result.content = f"Replay {self._episode} discarded ({reason})."
         self.keep.disabled = self.discard.disabled = True
         self._episode = None
-        self.session.app.broadcast_refresh("episodes")
 
     def tick(self, snap: Snapshot) -> None:
         h = self._handle

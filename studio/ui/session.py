@@ -121,6 +121,21 @@ class Session:
         )
         return False
 
+    # ------------------------------------------------------------ episodes
+    def discard_episode(self, episode_id: int, why: str) -> str | None:
+        """Soft-delete an episode just recorded, with reason ``discarded: <why>``; tells
+        every tab's episode lists. Returns the reason, or None (refused, notified)."""
+        from backend import store as st
+
+        reason = f"discarded: {why}"
+        try:
+            st.delete_episode(self.store, episode_id=episode_id, reason=reason)
+        except st.StoreError as exc:
+            self.error(exc, "Discard failed")
+            return None
+        self.app.broadcast_refresh("episodes")
+        return reason
+
     # ------------------------------------------------------------ commands
     def command(
         self,

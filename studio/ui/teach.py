@@ -151,20 +151,14 @@ class TeachPanel:
             self.result.content = f"Teaching {task} (seed {seed}) ..."
 
     def _discard(self) -> None:
-        from backend import store as st
-
         if self._last_episode is None:
             return
-        reason = f"discarded: {self.discard_reason.value}"
-        try:
-            st.delete_episode(self.session.store, episode_id=self._last_episode, reason=reason)
-        except Exception as exc:
-            self.session.error(exc, "Discard failed")
+        reason = self.session.discard_episode(self._last_episode, self.discard_reason.value)
+        if reason is None:
             return
         self.result.content = f"Demo {self._last_episode} discarded ({reason})."
         self._last_episode = None
         self.discard.disabled = True
-        self.session.app.broadcast_refresh("episodes")
 
     def tick(self, snap: Snapshot) -> None:
         h = self._handle
