@@ -36,6 +36,12 @@ COMMANDS = [
         help="replay success and force error with and without force matching, per task",
     ),
     Command(
+        name="rig check",
+        config="backend.rig.check:RigCheckConfig",
+        run="backend.rig.check:run",
+        help="validate a rig file and connect to its robot, cameras and LED switch",
+    ),
+    Command(
         name="bench rig",
         config="backend.rig.bench:BenchRigConfig",
         run="backend.rig.bench:run",

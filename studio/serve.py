@@ -24,7 +24,7 @@ from __future__ import annotations
 import importlib
 import logging
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -55,7 +55,13 @@ class ServeConfig:
         default=True,
         metadata={"help": "run the rig at 10 Hz in real time (--no-realtime: as fast as possible)"},
     )
-    robot: Literal["twin", "polymetis"] = field(default="twin", metadata={"help": "robot backend"})
+    robot: Literal["twin", "polymetis", "panda"] = field(
+        default="twin", metadata={"help": "robot backend (panda needs --rig)"}
+    )
+    rig: Path | None = field(
+        default=None,
+        metadata={"help": "rig file of the real Panda (--robot panda; see docs/rig.example.toml)"},
+    )
     images: bool = field(default=True, metadata={"help": "render/read camera images"})
     ui: bool = field(default=True, metadata={"help": "start the browser UI"})
 
@@ -73,6 +79,23 @@ class ServeConfig:
             self.api = ApiSettings(host=self.host, port=self.port, token=self.token)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
+        self.rig_file = _rig_file(self.robot, self.rig)
+
+
+def _rig_file(robot: str, path: Path | None) -> Any:
+    """The validated rig file for a real robot (None on the twin); ConfigError otherwise."""
+    from backend.rig.rigfile import RigFileError, load_rigfile
+
+    if path is None:
+        if robot == "panda":
+            raise ConfigError("--robot panda needs --rig RIG.toml (see docs/rig.example.toml)")
+        return None
+    if robot != "panda":
+        raise ConfigError(f"--rig is read by --robot panda, not --robot {robot}")
+    try:
+        return load_rigfile(path)
+    except RigFileError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _load(spec: str) -> Any | None:
@@ -98,12 +121,16 @@ def build_studio(config: ServeConfig) -> Any:
     programs: dict[str, Any] = {}
     for spec in PROGRAMS:
         programs.update(_load(spec) or {})
-    options = {"render": config.images} if config.robot == "twin" else {}
+    options: dict[str, Any] = {"render": config.images} if config.robot == "twin" else {}
+    rig = RigConfig(realtime=config.realtime, images=config.images)
+    if config.rig_file is not None:  # a real robot: its box and STS sensor, from the rig file
+        options = {"rig": config.rig_file}
+        rig = replace(rig, limits=config.rig_file.safety_limits(), sts=config.rig_file.sts)
     settings = StudioSettings(
         data_dir=config.data or default_data_dir(),
         robot=config.robot,
         robot_options=options,
-        rig=RigConfig(realtime=config.realtime, images=config.images),
+        rig=rig,
     )
     return Studio(settings, job_launchers=launchers, programs=programs)
 

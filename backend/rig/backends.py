@@ -1,12 +1,15 @@
 """Robot backends by name: what ``sts-studio serve --robot NAME`` can drive.
 
 Each row maps a name to ``factory(**options) -> RobotBackend``; factories import their
-module only when called (polymetis is optional and not on PyPI).
+module only when called (polymetis is optional and not on PyPI; panda-python is optional
+and imported only on connect). ``panda`` takes ``rig=``: a
+:class:`~backend.rig.rigfile.RigFile` or the path of one.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from backend.rig.robot import RobotBackend
@@ -24,7 +27,20 @@ def _polymetis(**options: Any) -> RobotBackend:
     return PolymetisRobot(PolymetisConfig(**options))
 
 
-ROBOTS: dict[str, Callable[..., RobotBackend]] = {"twin": _twin, "polymetis": _polymetis}
+def _panda(*, rig: Any = None) -> RobotBackend:
+    from backend.rig.panda import PandaRobot
+    from backend.rig.rigfile import RigFile, load_rigfile
+
+    if rig is None:
+        raise ValueError("the panda backend needs a rig file (sts-studio serve --rig rig.toml)")
+    return PandaRobot(rig if isinstance(rig, RigFile) else load_rigfile(Path(rig)))
+
+
+ROBOTS: dict[str, Callable[..., RobotBackend]] = {
+    "twin": _twin,
+    "polymetis": _polymetis,
+    "panda": _panda,
+}
 
 
 def make_robot(name: str, **options: Any) -> RobotBackend:

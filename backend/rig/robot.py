@@ -1,8 +1,8 @@
 """What a robot backend provides to the rig and the workflows.
 
 One small interface for the MuJoCo twin (:mod:`backend.rig.twin_robot`, the default
-and what tests use), the real Panda through Polymetis (:mod:`backend.rig.polymetis`)
-and the hardware fake under ``tests/``. Every call comes from the rig thread (or, in
+and what tests use), the real Panda through panda-python (:mod:`backend.rig.panda`) or
+Polymetis (:mod:`backend.rig.polymetis`), and the hardware fakes under ``tests/``. Every call comes from the rig thread (or, in
 headless scripts, the one thread that owns the backend); none is thread-safe.
 
 Frames and units: world frame of the robot base, z up; poses are of the tool frame
@@ -48,6 +48,8 @@ class RobotState:
     wrist_rgb: np.ndarray | None = None
     sts_rgb: np.ndarray | None = None
     truth: dict | None = None  # twin only: ground truth (contact, wrench, door angle/speed)
+    #: (6,) estimated external wrench at the tool, tool frame (N, Nm); hardware that has one
+    external_wrench: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
 
