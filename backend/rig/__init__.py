@@ -3,9 +3,13 @@
 Pieces (one idea per module):
 
 - :mod:`~backend.rig.robot`: the :class:`RobotBackend` interface and :class:`RobotState`;
-  :mod:`~backend.rig.twin_robot` (default), :mod:`~backend.rig.polymetis` (real Panda),
-  :mod:`~backend.rig.backends` (the registry by name); a hardware fake is in
-  ``tests/fakes/fake_panda.py``.
+  :mod:`~backend.rig.twin_robot` (default), :mod:`~backend.rig.panda` (the real Panda
+  through panda-python, described by a rig file: :mod:`~backend.rig.rigfile`, checked
+  by :mod:`~backend.rig.check`; its :mod:`~backend.rig.cameras` and STS
+  :mod:`~backend.rig.led` switch), :mod:`~backend.rig.polymetis` (the real Panda through
+  Polymetis), :mod:`~backend.rig.backends` (the registry by name); hardware fakes are in
+  ``tests/fakes/`` (``fake_panda.py`` behind the interface, ``fake_panda_py/`` and
+  ``fake_serial.py`` behind panda-python and pyserial).
 - :mod:`~backend.rig.rig`: :class:`Rig`, the thread, its command queue and the public,
   thread-safe API; :mod:`~backend.rig.core`: what the thread does each period.
 - :mod:`~backend.rig.lease`: the control lease (deadman); :mod:`~backend.rig.safety`

@@ -11,9 +11,9 @@ from backend.rig.robot import RobotError
 
 
 def test_unknown_backend_lists_the_valid_names() -> None:
-    with pytest.raises(ValueError, match="twin, polymetis"):
+    with pytest.raises(ValueError, match="twin, polymetis, panda"):
         make_robot("ur5")
-    assert set(ROBOTS) == {"twin", "polymetis"}
+    assert set(ROBOTS) == {"twin", "polymetis", "panda"}
 
 
 def test_polymetis_missing_is_a_clear_error_on_connect() -> None:
