@@ -49,8 +49,15 @@ import numpy as np
 
 from backend.rig.cameras import CameraSet
 from backend.rig.led import LedError, LedSwitch, make_led_switch
-from backend.rig.rigfile import RigFile
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
+from backend.rig.rigfile import CALIBRATION, RigFile
+from backend.rig.robot import (
+    NotConnectedError,
+    NotSupportedError,
+    RobotBackend,
+    RobotError,
+    RobotState,
+    StsMode,
+)
 from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
 
 log = logging.getLogger(__name__)
@@ -239,6 +246,17 @@ class PandaRobot(RobotBackend):
                 f"{configured}); add start_joints.{task} = [7 angles in rad]"
             )
         self.move_to_joints(np.asarray(self.rig.start_joints[task], float), task)
+
+    def reset_calibration(self, seed: int) -> None:
+        """Go to ``start_joints.calibration`` (the operator has fixed the calibration
+        object; ``seed`` has no meaning on hardware)."""
+        q = self.rig.start_joints.get(CALIBRATION)
+        if q is None:
+            raise NotSupportedError(
+                f"no calibration start in {self.rig.path.name}; add start_joints.calibration "
+                "= [7 angles in rad] with the membrane just short of the fixed glass knob"
+            )
+        self.move_to_joints(np.asarray(q, float))
 
     def move_to_joints(self, q: np.ndarray, task: str | None = None) -> None:
         panda = self._motion_allowed("move to joints")

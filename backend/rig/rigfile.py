@@ -9,7 +9,8 @@ them all)::
     [tool]         offset_pos (3,) m and offset_quat (4,) wxyz: the STS membrane
                    (the rig's tool frame, +z out of the membrane) in the flange frame
     [start_joints] TASK = (7,) rad, one row per task (sim.tasks.TASKS) that the robot
-                   can reset to
+                   can reset to, and ``calibration``: the membrane just short of the
+                   fixed calibration object (the glass knob)
     [workspace]    lower, upper (3,) m: the workspace box of the tool, robot base frame
     [cameras.wrist], [cameras.sts]
                    source (device index, V4L2 path or video file; required), width,
@@ -53,6 +54,8 @@ DESIGN_NULLSPACE_STIFFNESS = 10.0
 
 LED_KINDS = ("manual", "serial")
 CAMERA_NAMES = ("wrist", "sts")
+#: the start_joints key of the calibration start
+CALIBRATION = "calibration"
 TABLES = ("robot", "tool", "start_joints", "workspace", "cameras", "sts", "led")
 
 
@@ -341,7 +344,7 @@ def _led(data: Any) -> LedSpec:
 
 
 def _start_joints(data: Any) -> dict[str, tuple[float, ...]]:
-    t = _Table(data, "start_joints", tuple(TASKS))
+    t = _Table(data, "start_joints", (*TASKS, CALIBRATION))
     limits = SafetyLimits()
     out = {}
     for task, q in t.data.items():

@@ -24,7 +24,7 @@ def test_the_example_rig_file_is_valid_and_describes_a_whole_rig() -> None:
     rig = load_rigfile(EXAMPLE)
     assert rig.robot.ip and rig.robot.module == "panda_py"
     assert rig.robot.stiffness == DESIGN_STIFFNESS
-    assert set(rig.start_joints) == set(TASKS)  # every task can be reset
+    assert set(rig.start_joints) == {*TASKS, "calibration"}  # every task, and calibration
     assert set(rig.cameras) == {"wrist", "sts"}
     assert rig.cameras["sts"].size == rig.sts.size and rig.sts.homography is not None
     assert rig.led.kind == "serial" and rig.led.port

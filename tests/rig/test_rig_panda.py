@@ -16,7 +16,7 @@ from backend.rig.core import RigFaulted
 from backend.rig.panda import PandaRobot
 from backend.rig.rig import Rig, RigConfig
 from backend.rig.rigfile import RigFile, load_rigfile
-from backend.rig.robot import RobotError
+from backend.rig.robot import NotSupportedError, RobotError
 from backend.rig.safety import SafetyError
 from tests.fakes import fake_panda_py, fake_serial
 from tests.fakes.fake_panda_py import FakeArm
@@ -104,6 +104,27 @@ def test_reset_moves_in_joint_space_to_the_start_joints(rig: Rig, arm: FakeArm) 
         rig.reset("FlatHandleClose", client="op")
 
 
+def test_calibration_starts_from_its_own_start_joints(tmp_path: Path) -> None:
+    path = write_rig(tmp_path, HOST)
+    robot = PandaRobot(load_rigfile(path))
+    robot.connect()
+    try:
+        with pytest.raises(NotSupportedError, match=r"add start_joints.calibration"):
+            robot.reset_calibration(seed=0)
+    finally:
+        robot.disconnect()
+    q = [0.0, -0.28, 0.0, -2.25, 0.0, 1.95, 0.785]
+    path.write_text(rig_toml(HOST).replace("[workspace]", f"calibration = {q}\n\n[workspace]"))
+    robot = PandaRobot(load_rigfile(path))
+    robot.connect()
+    try:
+        robot.reset_calibration(seed=0)
+        assert np.allclose(fake_panda_py.ARMS[HOST].joint_moves[-1], q)
+        assert not robot.freedrive and robot.fault is None
+    finally:
+        robot.disconnect()
+
+
 def test_freedrive_is_teaching_mode_and_stiff_again_where_it_was_left(
     rig: Rig, arm: FakeArm
 ) -> None:
@@ -171,3 +192,33 @@ def test_sts_mode_switches_the_leds(rig: Rig) -> None:
     assert led.mode == "visual" and led.received[-1] == "V"
     rig.set_sts_mode("tactile", client="op")
     assert led.mode == "tactile"
+
+
+def test_the_teach_program_records_a_demo_guided_by_hand(rigfile: RigFile, store) -> None:
+    from backend import store as st
+    from backend.workflows.teach import teach_program
+
+    config = RigConfig(speed=5.0, lease_ttl_s=5.0, limits=rigfile.safety_limits(), sts=rigfile.sts)
+    with Rig(lambda: PandaRobot(rigfile), config, store=store) as rig:
+        arm = fake_panda_py.ARMS[HOST]
+        rig.lease.acquire("op")
+        rig.reset("FlatHandleOpen", client="op")
+        stop = {"now": False}
+        run = rig.run_program(
+            teach_program, "FlatHandleOpen", stop=lambda: stop["now"], client="op", name="teach"
+        )
+        rig.wait_ticks(2)
+        assert arm.controller == "teaching"  # the program put the arm in freedrive
+        for _ in range(6):
+            arm.push([0.0, 0.005, 0.0])
+            rig.wait_ticks(1)
+        stop["now"] = True
+        run.wait(30)
+        result = run.result
+        assert run.status == "succeeded" and result.episode_id is not None
+        assert result.outcome == "unknown"  # hardware: the operator decides
+        episode = st.get_episode(store, episode_id=result.episode_id)
+        steps = st.get_steps(store, episode_id=episode.id)
+        assert episode.kind == "raw" and episode.status == "complete" and len(steps) >= 4
+        assert steps[-1].measured_pose[1] - steps[0].measured_pose[1] > 0.01
+        assert isinstance(arm.controller, fake_panda_py.controllers.CartesianImpedance)
