@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from backend.rig.rigfile import DESIGN_STIFFNESS
 from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
 from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
 
@@ -34,13 +35,14 @@ INSTALL_HINT = (
 
 @dataclass(frozen=True)
 class PolymetisConfig:
-    """ip/port: the Polymetis server. Gains: Cartesian impedance (N/m, Nm/rad) when stiff.
-    tool_offset_*: the STS membrane in the flange frame. cameras: OpenCV device ids."""
+    """ip/port: the Polymetis server. Gains: Cartesian impedance (N/m, Nm/rad) when stiff,
+    DESIGN.md's (Polymetis' own defaults for the Panda). tool_offset_*: the STS membrane in
+    the flange frame. cameras: OpenCV device ids."""
 
     ip: str = "localhost"
     port: int = 50051
-    stiffness: tuple[float, ...] = (600.0, 600.0, 600.0, 30.0, 30.0, 30.0)
-    damping: tuple[float, ...] = (50.0, 50.0, 50.0, 3.0, 3.0, 3.0)
+    stiffness: tuple[float, ...] = DESIGN_STIFFNESS
+    damping: tuple[float, ...] = (37.0, 37.0, 37.0, 2.0, 2.0, 2.0)
     tool_offset_pos: tuple[float, float, float] = (0.0, 0.0, 0.16)
     tool_offset_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     wrist_camera: int | str | None = None
