@@ -147,7 +147,12 @@ class PandaRobot(RobotBackend):
                 f"could not reach the Panda at {self.cfg.ip}: {exc} (is the robot on, FCI "
                 "activated in Desk, the brakes open, and this machine on the robot's network?)"
             ) from exc
-        self._set_tool_frame(panda)
+        try:
+            self._set_tool_frame(panda)
+        except RobotError:
+            raise
+        except Exception as exc:  # libfranka's errors reach Python as RuntimeError
+            raise RobotError(f"setting the STS tool frame on the Panda failed: {exc}") from exc
         return panda
 
     def _set_tool_frame(self, panda: Any) -> None:

@@ -135,3 +135,29 @@ def test_rig_check_on_a_bad_file_names_the_field_and_exits_2(
     assert main(["rig", "check", str(path)]) == 2
     err = capsys.readouterr().err
     assert "bad.toml: led.kind: 'bluetooth' is not valid; valid: manual, serial" in err
+
+
+def test_the_readme_commands_for_a_real_panda_parse_with_the_example_file() -> None:
+    import argparse
+    import re
+
+    from studio.cli import _resolve, all_commands
+    from studio.configs import add_config_arguments, config_from_namespace
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## On a real Panda") :]
+    section = section[: section.index("\n## ", 3)]
+    assert "docs/rig.example.toml" in section
+    lines = re.findall(r"`\.venv/bin/sts-studio ([^`]+)`", section)
+    assert any(line.startswith("rig check rig.toml") for line in lines)
+    assert any(line.startswith("serve --robot panda --rig rig.toml") for line in lines)
+    by_words = {c.name: c for c in all_commands()}
+    for line in lines:
+        words = line.replace("rig.toml", str(EXAMPLE)).split()
+        n = 2 if " ".join(words[:2]) in by_words else 1
+        command = by_words[" ".join(words[:n])]
+        parser = argparse.ArgumentParser()
+        add_config_arguments(parser, _resolve(command.config))
+        config = config_from_namespace(_resolve(command.config), parser.parse_args(words[n:]))
+        if command.name == "serve":  # validated the example rig file for the Panda
+            assert config.robot == "panda" and config.rig_file.robot.ip
