@@ -86,6 +86,8 @@ class SerialLedSwitch(LedSwitch):
             )
         except Exception as exc:  # pyserial's SerialException, OSError
             raise LedError(f"cannot open the LED switch on {self.spec.port}: {exc}") from exc
+        if self.spec.open_delay_s > 0:
+            time.sleep(self.spec.open_delay_s)  # the board may reset when its port opens
         return self
 
     def close(self) -> None:

@@ -18,7 +18,7 @@ them all)::
     [sts]          preset (backend.sts.config.PRESETS), homography (3x3), and any other
                    StsConfig field as an override
     [led]          kind ("manual" | "serial"), port, baud, visual, tactile, query,
-                   reply, timeout_s, module
+                   reply, timeout_s, open_delay_s, module
 
 Everything is validated when the file is loaded: an error names the field
 (``robot.ip``, ``cameras.sts.width``) and what would be valid, and nothing starts.
@@ -104,7 +104,9 @@ class LedSpec:
     """The STS LED switch. ``manual``: someone switches the LEDs by hand (the studio
     only logs the mode). ``serial``: ``visual``/``tactile`` are written to ``port``;
     ``query`` (if set) is written by ``rig check`` and must be answered with a line
-    containing ``reply`` (any line when ``reply`` is empty) within ``timeout_s``."""
+    containing ``reply`` (any line when ``reply`` is empty) within ``timeout_s``.
+    ``open_delay_s``: wait after opening the port before the first command (many
+    microcontroller boards reset when their port opens)."""
 
     kind: Literal["manual", "serial"] = "manual"
     port: str | None = None
@@ -114,6 +116,7 @@ class LedSpec:
     query: str = ""
     reply: str = ""
     timeout_s: float = 0.5
+    open_delay_s: float = 0.0
     module: str = "serial"
 
 
@@ -317,7 +320,18 @@ def _led(data: Any) -> LedSpec:
     t = _Table(
         data,
         "led",
-        ("kind", "port", "baud", "visual", "tactile", "query", "reply", "timeout_s", "module"),
+        (
+            "kind",
+            "port",
+            "baud",
+            "visual",
+            "tactile",
+            "query",
+            "reply",
+            "timeout_s",
+            "open_delay_s",
+            "module",
+        ),
     )
     kind = t.choice("kind", "manual", LED_KINDS)
     port = t.text("port", None)
@@ -339,6 +353,7 @@ def _led(data: Any) -> LedSpec:
         query=t.text("query", "") or "",
         reply=t.text("reply", "") or "",
         timeout_s=t.number("timeout_s", 0.5, low=0.01, high=10.0),
+        open_delay_s=t.number("open_delay_s", 0.0, low=0.0, high=10.0),
         module=t.text("module", "serial") or "serial",
     )
 

@@ -161,3 +161,22 @@ def test_the_readme_commands_for_a_real_panda_parse_with_the_example_file() -> N
         config = config_from_namespace(_resolve(command.config), parser.parse_args(words[n:]))
         if command.name == "serve":  # validated the example rig file for the Panda
             assert config.robot == "panda" and config.rig_file.robot.ip
+
+
+def test_a_video_file_camera_is_resized_and_loops(tmp_path: Path) -> None:
+    import numpy as np
+
+    from backend.rig.cameras import Camera
+    from backend.rig.rigfile import CameraSpec
+    from tests.rig.panda_rig import write_video
+
+    frames = [np.full((120, 212, 3), v, np.uint8) for v in (40, 120, 200)]
+    video = write_video(tmp_path / "clip.avi", frames)
+    cam = Camera(CameraSpec("wrist", video, width=106, height=60)).open()
+    try:
+        got = [cam.read() for _ in range(7)]
+    finally:
+        cam.close()
+    assert all(f is not None and f.shape == (60, 106, 3) for f in got)
+    levels = [int(np.median(f)) for f in got if f is not None]
+    assert np.allclose(levels, [40, 120, 200, 40, 120, 200, 40], atol=8)  # from the start again
