@@ -2,8 +2,10 @@
 
 Polymetis is not on PyPI (it comes with fairo's conda packages), so this module imports
 it only in :meth:`PolymetisRobot.connect`, which raises RobotError saying how to get it
-when it is missing. Cameras are OpenCV devices; the STS LED switch (visual/tactile) is
-rig-specific, so it is a callable you pass in (default: remember the mode only).
+when it is missing. Cameras are :mod:`backend.rig.cameras` (as for panda-python: the
+newest frame of a live camera, or a video file); the STS LED switch (visual/tactile) is
+a callable you pass in (e.g. ``backend.rig.led``'s ``set_mode``; default: remember the
+mode only).
 
 Frames: Polymetis reports the flange ("ee") pose with quaternions x, y, z, w; the
 rig's tool frame is the STS membrane, ``tool_offset`` (pos m, quat wxyz) from the
@@ -16,11 +18,13 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from backend.rig.rigfile import DESIGN_STIFFNESS
+from backend.rig.cameras import CameraError, CameraSet
+from backend.rig.rigfile import DESIGN_STIFFNESS, CameraSpec
 from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
 from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
 
@@ -52,6 +56,19 @@ class PolymetisConfig:
     sts_switch: Callable[[str], None] | None = None
 
 
+def camera_specs(config: PolymetisConfig) -> dict[str, CameraSpec]:
+    """The configured cameras: an int is a device index, ``/dev/...`` a V4L2 path,
+    anything else a video file."""
+    specs = {}
+    for name in ("wrist", "sts"):
+        src = getattr(config, f"{name}_camera")
+        if src is None:
+            continue
+        source = src if isinstance(src, int) or src.startswith("/dev/") else Path(src)
+        specs[name] = CameraSpec(name, source, *config.image_size)
+    return specs
+
+
 def _wxyz(xyzw: Any) -> np.ndarray:
     a = np.asarray(xyzw, float)
     return np.array([a[3], a[0], a[1], a[2]])
@@ -70,7 +87,7 @@ class PolymetisRobot(RobotBackend):
         self.config = config or PolymetisConfig()
         self._robot: Any = None
         self._torch: Any = None
-        self._cams: dict[str, Any] = {}
+        self._cams = CameraSet(camera_specs(self.config))
         self._t0 = 0.0
         self.freedrive = False
         self.sts_mode: StsMode = "tactile"
@@ -91,19 +108,15 @@ class PolymetisRobot(RobotBackend):
             raise RobotError(
                 f"could not reach the Polymetis server at {self.config.ip}:{self.config.port}: {exc}"
             ) from exc
-        import cv2
-
-        for name in ("wrist", "sts"):
-            dev = getattr(self.config, f"{name}_camera")
-            if dev is not None:
-                self._cams[name] = cv2.VideoCapture(dev)
+        try:
+            self._cams.open()
+        except CameraError as exc:
+            raise RobotError(str(exc)) from exc
         self._t0 = time.monotonic()
         self._hold_here()
 
     def disconnect(self) -> None:
-        for cam in self._cams.values():
-            cam.release()
-        self._cams = {}
+        self._cams.close()
         self._robot = None
 
     @property
@@ -182,17 +195,6 @@ class PolymetisRobot(RobotBackend):
         self.sts_mode = mode
 
     # ------------------------------------------------------------ state
-    def _frame(self, name: str) -> np.ndarray | None:
-        cam = self._cams.get(name)
-        if cam is None:
-            return None
-        ok, bgr = cam.read()
-        if not ok:
-            return None
-        import cv2
-
-        return cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.config.image_size)
-
     def step(self) -> RobotState:
         return self.state(images=True)
 
@@ -208,6 +210,6 @@ class PolymetisRobot(RobotBackend):
             desired_quat=self._dquat.copy(),
             freedrive=self.freedrive,
             sts_mode=self.sts_mode,
-            wrist_rgb=self._frame("wrist") if images else None,
-            sts_rgb=self._frame("sts") if images else None,
+            wrist_rgb=self._cams.read("wrist") if images else None,
+            sts_rgb=self._cams.read("sts") if images else None,
         )

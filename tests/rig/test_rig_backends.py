@@ -50,3 +50,15 @@ def test_call_from_the_rig_thread_is_refused(fake_rig: Rig) -> None:
     fake_rig.wait_ticks(2)
     remove()
     assert errors and "rig thread" in str(errors[0])
+
+
+def test_polymetis_cameras_are_the_rigs_cameras() -> None:
+    from pathlib import Path
+
+    from backend.rig.polymetis import PolymetisConfig, camera_specs
+
+    specs = camera_specs(PolymetisConfig(wrist_camera=2, sts_camera="/dev/video4"))
+    assert {n: s.kind for n, s in specs.items()} == {"wrist": "device", "sts": "v4l2"}
+    specs = camera_specs(PolymetisConfig(sts_camera="clip.mp4", image_size=(160, 120)))
+    assert set(specs) == {"sts"} and specs["sts"].source == Path("clip.mp4")
+    assert specs["sts"].size == (160, 120)
