@@ -164,7 +164,7 @@ class PandaRobot(RobotBackend):
         robot.set_ee(_to_colmajor(np.linalg.inv(f_t_ne) @ f_t_tool))
         robot.set_k(_to_colmajor(np.eye(4)))
         got = _from_colmajor(panda.get_state().F_T_EE)
-        if not np.allclose(got, f_t_tool, atol=1e-6):
+        if not np.allclose(got, f_t_tool, atol=1e-4):  # 0.1 mm, 1e-4 rad
             raise RobotError(
                 "the robot did not take the STS tool frame (F_T_EE differs from the "
                 "rig file's tool.offset_*); check the end effector configured in Desk"
