@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "sim.sts.commands",
     "backend.sts.commands",
     "backend.commands",
+    "backend.interop.commands",
     "models.commands",
     "studio.commands",
 )

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from backend import store as st
+from backend.interop.errors import UnknownDataset
 from backend.store import values as v
 from sim.relative_pose import N_PREV_POSES, previous_poses, relative_pose_series
 
@@ -176,9 +177,7 @@ def dataset_episodes(store: st.Store, name: str) -> list[int]:
         ids = st.resolve_dataset(store, name=name)
     except st.NotFound:
         names = sorted(d.name for d in st.list_datasets(store))
-        raise st.NotFound(
-            f"dataset (known: {', '.join(names) if names else 'none yet'})", name
-        ) from None
+        raise UnknownDataset(name, names) from None
     if not ids:
         raise st.InvalidValue("dataset", f"{name!r} holds no usable episodes (all deleted)")
     return ids

@@ -6,7 +6,7 @@ a pickle holding more than plain data is 422 (InvalidValue), an existing output 
 
 from __future__ import annotations
 
-from backend.store.errors import Conflict, InvalidValue, StoreError
+from backend.store.errors import Conflict, InvalidValue, NotFound, StoreError
 
 
 class NotTheFormat(InvalidValue):
@@ -42,3 +42,16 @@ class OutputExists(Conflict):
 
 class Cancelled(StoreError):
     """The job was asked to stop; what it had written was removed."""
+
+
+class UnknownDataset(NotFound):
+    """No dataset of that name; the message lists those there are."""
+
+    def __init__(self, name: str, known: list[str]) -> None:
+        super().__init__("dataset", name)
+        self.args = (
+            f"dataset {name!r} not found; known datasets: {', '.join(known) if known else 'none yet'}",
+        )
+
+    def __str__(self) -> str:
+        return str(self.args[0])

@@ -33,6 +33,8 @@ JOB_MODULES: dict[str, str] = {
     "train": "models.train_job",
     "evaluate": "models.eval_job",
     "variants": "backend.workflows.variants_job",
+    "export": "backend.interop.job",
+    "import": "backend.interop.job",
 }
 
 EXIT_MEANING = {0: "succeeded", 1: "failed", 2: "bad config or unknown job", 3: "cancelled"}

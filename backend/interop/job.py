@@ -1,0 +1,114 @@
+"""Export and import as jobs: ``python -m backend.interop.job --job-id N [--data DIR]``.
+
+Kind ``export``: config of :class:`~backend.interop.requests.ExportRequest` (dataset,
+format, name under ``<data>/exports``, codec, valid_fraction). Kind ``import``: config of
+:class:`~backend.interop.requests.ImportRequest` (path inside the data folder, format,
+dataset, quat_order, task). Progress is the fraction of episodes done; cancelling stops
+before the next episode, and leaves nothing: no export folder, no imported dataset
+(episodes already recorded are soft-deleted). The result names what was made, with its
+size on disk and how long it took.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from backend import store as st
+from backend.interop.errors import Cancelled
+from backend.interop.output import folder_size
+from backend.interop.requests import ExportRequest, ImportRequest
+from backend.jobs.harness import (
+    EXIT_CANCELLED,
+    EXIT_CONFIG,
+    EXIT_FAILED,
+    EXIT_OK,
+    CancelWatch,
+    job_main,
+)
+
+log = logging.getLogger("backend.interop.job")
+
+
+def _export(
+    store: st.Store, data_dir: Path, job: Any, watch: CancelWatch, report
+) -> dict[str, Any]:
+    req = ExportRequest.from_config(job.config)
+    out = req.check(store, req.output_in(data_dir))
+    t0 = time.monotonic()
+    res = req.run(store, out, progress=report, cancelled=watch)
+    return {
+        "path": str(res.path),
+        "format": req.format,
+        "episodes": res.episodes,
+        "frames": res.frames,
+        "bytes": folder_size(res.path),
+        "seconds": round(time.monotonic() - t0, 2),
+    }
+
+
+def _import(
+    store: st.Store, data_dir: Path, job: Any, watch: CancelWatch, report
+) -> dict[str, Any]:
+    req = ImportRequest.from_config(job.config)
+    source = req.check(store, req.source_in(data_dir))
+    t0 = time.monotonic()
+    res = req.run(store, source, progress=report, cancelled=watch)
+    return {
+        "dataset": res.dataset,
+        "episodes": res.episode_ids,
+        "format": req.format,
+        "seconds": round(time.monotonic() - t0, 2),
+    }
+
+
+KINDS = {"export": _export, "import": _import}
+
+
+def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
+    work = KINDS.get(job.kind)
+    if work is None:
+        st.update_job(
+            store,
+            job_id=job.id,
+            status="failed",
+            message=f"bad config: job kind {job.kind!r}; this module runs {', '.join(KINDS)}",
+        )
+        return EXIT_CONFIG
+
+    def report(fraction: float, message: str) -> None:
+        st.update_job(store, job_id=job.id, progress=min(max(fraction, 0.0), 1.0), message=message)
+
+    try:
+        result = work(store, data_dir, job, watch, report)
+    except Cancelled as exc:
+        st.update_job(store, job_id=job.id, status="cancelled", message=f"{exc}; nothing was kept")
+        return EXIT_CANCELLED
+    except (st.InvalidValue, st.NotFound, st.Conflict) as exc:
+        st.update_job(store, job_id=job.id, status="failed", message=f"bad config: {exc}")
+        return EXIT_CONFIG
+    except Exception as exc:
+        log.exception("%s job %d failed", job.kind, job.id)
+        st.update_job(store, job_id=job.id, status="failed", message=f"{type(exc).__name__}: {exc}")
+        return EXIT_FAILED
+    what = result.get("path") or f"dataset {result.get('dataset')!r}"
+    st.update_job(
+        store,
+        job_id=job.id,
+        status="succeeded",
+        progress=1.0,
+        result=result,
+        message=f"{job.kind} done: {what}",
+    )
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return job_main(argv, "python -m backend.interop.job", _run, "starting")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
