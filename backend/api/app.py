@@ -10,6 +10,7 @@ from backend.api.routes import (
     calibrations,
     datasets,
     episodes,
+    exports,
     jobs,
     lease,
     meta,
@@ -32,6 +33,7 @@ ROUTERS = (
     calibrations.router,
     datasets.router,
     jobs.router,
+    exports.router,
 )
 
 

@@ -237,7 +237,7 @@ def _write(store, ds, ids, root: Path, codec, data_mb, video_mb, progress, cance
     ep_path = root / L.EPISODES_PATH.format(chunk_index=0, file_index=0)
     ep_path.parent.mkdir(parents=True, exist_ok=True)
     pq.write_table(pa.Table.from_pylist(episode_rows), ep_path)
-    stats = {}
+    all_stats: dict[str, Any] = {}
     for name, per in per_feature.items():
         agg = S.aggregate(per)
         if name in all_values:  # numeric features: exact quantiles over every frame
@@ -245,8 +245,8 @@ def _write(store, ds, ids, root: Path, codec, data_mb, video_mb, progress, cance
             exact = S.feature_stats(x)
             shape = per[0]["mean"].shape
             agg.update({q: exact[q].reshape(shape) for q in S.QUANTILES})
-        stats[name] = S.to_json(agg)
-    (root / L.STATS_PATH).write_text(json.dumps(stats, indent=2) + "\n")
+        all_stats[name] = S.to_json(agg)
+    (root / L.STATS_PATH).write_text(json.dumps(all_stats, indent=2) + "\n")
     features: dict[str, Any] = {
         L.video_key(cam): L.video_spec(*video_shape[cam], codec)
         for cam in L.CAMERAS

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -190,6 +190,10 @@ def parse_episode(
     return data, start
 
 
+def _constant(data: EpisodeData) -> Callable[[], EpisodeData]:
+    return lambda: data
+
+
 def parse_tactile_il(
     root: Path, *, quat_order: QuatOrder = "xyzw", task: str | None = None
 ) -> tuple[dict[str, Any], list[Incoming]]:
@@ -225,7 +229,7 @@ def parse_tactile_il(
                     "transitions": data.length - 1,
                     "dataset_parameters": params,
                 },
-                load=lambda data=data: data,
+                load=_constant(data),
             )
         )
     return params, items

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import av
 import numpy as np
@@ -38,7 +38,7 @@ class VideoWriter:
         self.path = path
         self.width, self.height = width, height
         self._container = av.open(str(path), "w", format="mp4")
-        self._stream = self._container.add_stream(encoder, rate=fps)
+        self._stream: av.VideoStream = self._container.add_stream(encoder, rate=fps)  # type: ignore[assignment]
         self._stream.width, self._stream.height, self._stream.pix_fmt = width, height, PIX_FMT
         self._stream.options = dict(options, threads="1")
         self.frames = 0
@@ -67,7 +67,7 @@ class VideoWriter:
         self._container.close()
 
 
-def video_info(path: Path) -> dict[str, object]:
+def video_info(path: Path) -> dict[str, Any]:
     """Codec, pixel format, size, fps and frame count of an mp4's first video stream."""
     with av.open(str(path)) as container:
         stream = container.streams.video[0]

@@ -9,7 +9,8 @@ base frame), the commanded action's translation (m, tool frame; 0 for raw demos,
 label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
 Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
 restore; export to ``<data>/exports``. The complete episodes matching the filters can be
-saved as a named dataset (for the Train tab).
+saved as a named dataset (for the Train tab) and exported (LeRobot v3.0, robomimic:
+:mod:`studio.ui.dataset_export`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from backend import store as st
 from backend.store import values as store_values
 from sim.tasks import TASKS
 from studio.ui import forms
+from studio.ui.dataset_export import DatasetExport
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
@@ -91,6 +93,7 @@ class ReviewPanel:
             self.dataset_name = gui.add_text("Dataset name", "", hint="e.g. fm-replays-knob")
             self.save_dataset = gui.add_button("Save matches as a dataset")
             self.dataset_error = forms.InlineError(gui)
+        self.exporter = DatasetExport(session)
         self.episode = gui.add_dropdown("Episode", (NONE_FOUND,), initial_value=NONE_FOUND)
         self.info = gui.add_markdown("")
         self.slider = gui.add_slider("Step", min=0, max=1, step=1, initial_value=0, disabled=True)
@@ -207,6 +210,8 @@ class ReviewPanel:
     def on_store_changed(self, what: str) -> None:
         if what == "episodes":
             self.run_search(open_first=self.current is None)
+        if what == "datasets":
+            self.exporter.refresh(select=self.dataset_name.value.strip())
 
     # ------------------------------------------------------------ viewing
     def open_selected(self) -> None:
@@ -355,4 +360,4 @@ class ReviewPanel:
         self.readout.content += f"  \nexported to `{path}`"
 
     def tick(self, snap: Snapshot) -> None:
-        pass
+        self.exporter.poll()
