@@ -57,7 +57,7 @@ def _column(values: np.ndarray, dtype: str, shape: tuple[int, ...]) -> pa.Array:
     if shape == (1,):
         return pa.array(np.asarray(values).reshape(-1), type=typ)
     flat = np.ascontiguousarray(values, dtype=dtype).reshape(-1)
-    return pa.FixedSizeListArray.from_arrays(pa.array(flat), int(np.prod(shape)))
+    return pa.FixedSizeListArray.from_arrays(pa.array(flat, type=typ.value_type), type=typ)
 
 
 def _tasks_table(tasks: list[str]) -> pa.Table:
