@@ -117,9 +117,9 @@ def _image(value: Any, what: str, where: str) -> np.ndarray:
 def _pose_wxyz(pose: np.ndarray, order: QuatOrder) -> np.ndarray:
     q = pose[3:] if order == "wxyz" else pose[[6, 3, 4, 5]]
     norm = float(np.linalg.norm(q))
-    if not 0.9 < norm < 1.1:
-        raise ValueError(f"quaternion {pose[3:].tolist()} is not unit length")
-    return np.concatenate([pose[:3], q / norm])
+    if not 0.99 < norm < 1.01:
+        raise ValueError(f"quaternion {pose[3:].tolist()} is not unit length (norm {norm:.3g})")
+    return np.concatenate([pose[:3], q])  # kept as recorded, not renormalised
 
 
 def parse_episode(

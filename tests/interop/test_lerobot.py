@@ -190,13 +190,13 @@ def test_import_refuses_what_is_not_a_studio_lerobot_export(
     tmp_path: Path, fresh_store: st.Store, exported: Path
 ) -> None:
     with pytest.raises(
-        NotTheFormat, match="meta/info.json is missing.*expected a folder with meta/info.json"
+        NotTheFormat, match=r"meta/info.json is missing.*expected a folder with meta/info.json"
     ):
         import_lerobot(fresh_store, path=tmp_path)
     other = tmp_path / "v21"
     (other / "meta").mkdir(parents=True)
     (other / "meta/info.json").write_text(json.dumps({"codebase_version": "v2.1", "features": {}}))
-    with pytest.raises(NotTheFormat, match="codebase_version is 'v2.1', not v3.x"):
+    with pytest.raises(NotTheFormat, match=r"codebase_version is 'v2.1', not v3\.x"):
         import_lerobot(fresh_store, path=other)
     st.create_dataset(fresh_store, name="d", episode_ids=[_one_episode(fresh_store)])
     with pytest.raises(st.Conflict, match="already exists"):
