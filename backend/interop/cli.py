@@ -7,10 +7,10 @@ API stay inside the data folder.
 from __future__ import annotations
 
 import json
-import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from studio.configs import ConfigError
 
@@ -55,39 +55,12 @@ class ExportConfig:
 
 
 def run_export(cfg: ExportConfig) -> int:
-    from backend import store as st
-    from backend.interop.output import folder_size
     from backend.interop.requests import ExportRequest
 
-    store = _store(cfg.data)
-    try:
-        req = ExportRequest(cfg.dataset, cfg.format, None, cfg.codec, cfg.valid_fraction)
-        out = req.check(store, cfg.out)
-        t0 = time.monotonic()
-        res = req.run(store, out, progress=_progress)
-    except st.StoreError as exc:
-        raise ConfigError(str(exc)) from None
-    finally:
-        store.close()
-    seconds = time.monotonic() - t0
-    size = folder_size(res.path)
-    print(
-        f"exported {res.episodes} episodes ({res.frames} frames) of {cfg.dataset!r} as"
-        f" {cfg.format} to {res.path}: {size / 1e6:.1f} MB in {seconds:.1f} s"
+    req = _checked(
+        lambda: ExportRequest(cfg.dataset, cfg.format, None, cfg.codec, cfg.valid_fraction)
     )
-    if cfg.json:
-        print(
-            json.dumps(
-                {
-                    "path": str(res.path),
-                    "episodes": res.episodes,
-                    "frames": res.frames,
-                    "bytes": size,
-                    "seconds": round(seconds, 2),
-                }
-            )
-        )
-    return 0
+    return _execute(req, cfg.out, cfg.data, cfg.json)
 
 
 @dataclass
@@ -108,23 +81,36 @@ class ImportConfig:
 
 
 def run_import(cfg: ImportConfig) -> int:
-    from backend import store as st
     from backend.interop.requests import ImportRequest
 
-    store = _store(cfg.data)
+    req = _checked(
+        lambda: ImportRequest(str(cfg.path), cfg.format, cfg.dataset, cfg.quat_order, cfg.task)
+    )
+    return _execute(req, cfg.path, cfg.data, cfg.json)
+
+
+def _checked(make: Callable[[], Any]) -> Any:
+    from backend import store as st
+
     try:
-        req = ImportRequest(str(cfg.path), cfg.format, cfg.dataset, cfg.quat_order, cfg.task)
-        source = req.check(store, cfg.path)
-        t0 = time.monotonic()
-        res = req.run(store, source, progress=_progress)
+        return make()
+    except st.StoreError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _execute(req: Any, location: Path, data: Path | None, as_json: bool) -> int:
+    """Run the request on the store in ``data``; store errors become ConfigError (exit 2)."""
+    from backend import store as st
+    from backend.interop.requests import execute
+
+    store = _store(data)
+    try:
+        summary = execute(req, store, location, progress=_progress)
     except st.StoreError as exc:
         raise ConfigError(str(exc)) from None
     finally:
         store.close()
-    print(
-        f"imported {len(res.episode_ids)} episodes from {source} as dataset {res.dataset!r}"
-        f" in {time.monotonic() - t0:.1f} s"
-    )
-    if cfg.json:
-        print(json.dumps({"dataset": res.dataset, "episodes": res.episode_ids}))
+    print(req.describe(summary))
+    if as_json:
+        print(json.dumps(summary))
     return 0

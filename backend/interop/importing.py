@@ -9,8 +9,10 @@ row) and no dataset is made.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from backend import store as st
@@ -42,6 +44,24 @@ class Incoming:
 class ImportResult:
     dataset: str
     episode_ids: list[int]
+
+
+def read_json_object(
+    root: Path, name: str, fail: Callable[[Path, str], Exception]
+) -> dict[str, Any]:
+    """The JSON object in ``root/name``; ``fail(root, why)`` when there is none to read."""
+    if not root.is_dir():
+        raise fail(root, "it is not a folder")
+    path = root / name
+    if not path.is_file():
+        raise fail(root, f"{name} is missing")
+    try:
+        value = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise fail(root, f"{name} is not JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise fail(root, f"{name} holds a {type(value).__name__}, not an object")
+    return value
 
 
 def check_dataset_name(store: st.Store, name: str) -> str:

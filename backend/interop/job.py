@@ -12,15 +12,13 @@ size on disk and how long it took.
 from __future__ import annotations
 
 import logging
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from backend import store as st
 from backend.interop.errors import Cancelled
-from backend.interop.output import folder_size
-from backend.interop.requests import ExportRequest, ImportRequest
+from backend.interop.requests import ExportRequest, ImportRequest, execute
 from backend.jobs.harness import (
     EXIT_CANCELLED,
     EXIT_CONFIG,
@@ -33,44 +31,15 @@ from backend.jobs.harness import (
 log = logging.getLogger("backend.interop.job")
 
 
-def _export(
-    store: st.Store, data_dir: Path, job: Any, watch: CancelWatch, report
-) -> dict[str, Any]:
-    req = ExportRequest.from_config(job.config)
-    out = req.check(store, req.output_in(data_dir))
-    t0 = time.monotonic()
-    res = req.run(store, out, progress=report, cancelled=watch)
-    return {
-        "path": str(res.path),
-        "format": req.format,
-        "episodes": res.episodes,
-        "frames": res.frames,
-        "bytes": folder_size(res.path),
-        "seconds": round(time.monotonic() - t0, 2),
-    }
-
-
-def _import(
-    store: st.Store, data_dir: Path, job: Any, watch: CancelWatch, report
-) -> dict[str, Any]:
-    req = ImportRequest.from_config(job.config)
-    source = req.check(store, req.source_in(data_dir))
-    t0 = time.monotonic()
-    res = req.run(store, source, progress=report, cancelled=watch)
-    return {
-        "dataset": res.dataset,
-        "episodes": res.episode_ids,
-        "format": req.format,
-        "seconds": round(time.monotonic() - t0, 2),
-    }
-
-
-KINDS = {"export": _export, "import": _import}
+KINDS: dict[str, type[ExportRequest] | type[ImportRequest]] = {
+    "export": ExportRequest,
+    "import": ImportRequest,
+}
 
 
 def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
-    work = KINDS.get(job.kind)
-    if work is None:
+    kind = KINDS.get(job.kind)
+    if kind is None:
         st.update_job(
             store,
             job_id=job.id,
@@ -83,7 +52,8 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
         st.update_job(store, job_id=job.id, progress=min(max(fraction, 0.0), 1.0), message=message)
 
     try:
-        result = work(store, data_dir, job, watch, report)
+        req = kind.from_config(job.config)
+        result = execute(req, store, req.location_in(data_dir), progress=report, cancelled=watch)
     except Cancelled as exc:
         st.update_job(store, job_id=job.id, status="cancelled", message=f"{exc}; nothing was kept")
         return EXIT_CANCELLED

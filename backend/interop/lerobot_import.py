@@ -22,7 +22,13 @@ from backend import store as st
 from backend.interop import lerobot_layout as L
 from backend.interop.episodes import EpisodeData
 from backend.interop.errors import NotTheFormat
-from backend.interop.importing import ImportResult, Incoming, Progress, store_incoming
+from backend.interop.importing import (
+    ImportResult,
+    Incoming,
+    Progress,
+    read_json_object,
+    store_incoming,
+)
 from backend.interop.video import read_range, video_info
 
 FORMAT = "LeRobot v3.0 (studio export)"
@@ -38,18 +44,9 @@ def _fail(path: Path, why: str) -> NotTheFormat:
 
 
 def read_info(root: Path) -> dict[str, Any]:
-    info_path = root / L.INFO_PATH
-    if not root.is_dir():
-        raise _fail(root, "it is not a folder")
-    if not info_path.is_file():
-        raise _fail(root, f"{L.INFO_PATH} is missing")
-    try:
-        info = json.loads(info_path.read_text())
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise _fail(root, f"{L.INFO_PATH} is not JSON ({exc})") from None
-    if not isinstance(info, dict) or not str(info.get("codebase_version", "")).startswith("v3."):
-        found = info.get("codebase_version") if isinstance(info, dict) else None
-        raise _fail(root, f"codebase_version is {found!r}, not v3.x")
+    info = read_json_object(root, L.INFO_PATH, _fail)
+    if not str(info.get("codebase_version", "")).startswith("v3."):
+        raise _fail(root, f"codebase_version is {info.get('codebase_version')!r}, not v3.x")
     features = info.get("features")
     missing = [k for k in L.STUDIO_FEATURES if not isinstance(features, dict) or k not in features]
     if missing:

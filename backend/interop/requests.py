@@ -10,6 +10,7 @@ imports read ``<data>/<path>``; the command line may name any path.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from backend.interop.episodes import dataset_episodes
 from backend.interop.importing import ImportResult
 from backend.interop.lerobot_export import ExportResult, export_lerobot
 from backend.interop.lerobot_import import import_lerobot, read_info
-from backend.interop.output import check_output
+from backend.interop.output import check_output, folder_size
 from backend.interop.robomimic import export_robomimic
 from backend.interop.tactile_il import import_tactile_il, read_parameters
 from backend.store import values as v
@@ -84,6 +85,8 @@ class ExportRequest:
         except ValueError as exc:
             raise st.InvalidValue("name", str(exc)) from None
 
+    location_in = output_in
+
     def check(self, store: st.Store, out: Path) -> Path:
         """NotFound for an unknown dataset, OutputExists for an existing ``out``."""
         dataset_episodes(store, self.dataset)
@@ -113,6 +116,23 @@ class ExportRequest:
             codec=self.codec,
             progress=progress,
             cancelled=cancelled,
+        )
+
+    def summary(self, res: ExportResult) -> dict[str, Any]:
+        return {
+            "path": str(res.path),
+            "format": self.format,
+            "episodes": res.episodes,
+            "frames": res.frames,
+            "bytes": folder_size(res.path),
+        }
+
+    @staticmethod
+    def describe(summary: Mapping[str, Any]) -> str:
+        return (
+            f"exported {summary['episodes']} episodes ({summary['frames']} frames) as"
+            f" {summary['format']} to {summary['path']}: {summary['bytes'] / 1e6:.1f} MB"
+            f" in {summary['seconds']:.1f} s"
         )
 
 
@@ -150,6 +170,8 @@ class ImportRequest:
         except ValueError as exc:
             raise st.InvalidValue("path", str(exc)) from None
 
+    location_in = source_in
+
     def check(self, store: st.Store, source: Path) -> Path:
         """NotTheFormat when ``source`` is plainly not the format; Conflict for a taken name."""
         source = Path(source).expanduser().absolute()
@@ -184,3 +206,32 @@ class ImportRequest:
             progress=progress,
             cancelled=cancelled,
         )
+
+    def summary(self, res: ImportResult) -> dict[str, Any]:
+        return {"dataset": res.dataset, "episodes": res.episode_ids, "format": self.format}
+
+    @staticmethod
+    def describe(summary: Mapping[str, Any]) -> str:
+        return (
+            f"imported {len(summary['episodes'])} episodes ({summary['format']}) as dataset"
+            f" {summary['dataset']!r} in {summary['seconds']:.1f} s"
+        )
+
+
+def execute(
+    req: ExportRequest | ImportRequest,
+    store: st.Store,
+    location: Path,
+    *,
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> dict[str, Any]:
+    """Check ``req`` against the store and ``location`` and run it; return its summary with
+    ``seconds``, the wall time of the run."""
+    checked = req.check(store, location)
+    t0 = time.monotonic()
+    if isinstance(req, ExportRequest):  # two branches only so that each call is typed
+        summary = req.summary(req.run(store, checked, progress=progress, cancelled=cancelled))
+    else:
+        summary = req.summary(req.run(store, checked, progress=progress, cancelled=cancelled))
+    return {**summary, "seconds": round(time.monotonic() - t0, 2)}

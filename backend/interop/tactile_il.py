@@ -28,7 +28,6 @@ SHA-256, the dataset parameters) and the labels ``imported``, ``tactile-il``.
 from __future__ import annotations
 
 import hashlib
-import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Literal
@@ -38,7 +37,13 @@ import numpy as np
 from backend import store as st
 from backend.interop.episodes import EpisodeData
 from backend.interop.errors import NotTheFormat
-from backend.interop.importing import ImportResult, Incoming, Progress, store_incoming
+from backend.interop.importing import (
+    ImportResult,
+    Incoming,
+    Progress,
+    read_json_object,
+    store_incoming,
+)
 from backend.interop.safe_pickle import load_plain
 
 FORMAT = "tactile-il"
@@ -74,18 +79,7 @@ def episode_files(root: Path) -> list[Path]:
 
 
 def read_parameters(root: Path) -> dict[str, Any]:
-    if not root.is_dir():
-        raise _fail(root, "it is not a folder")
-    path = root / PARAMETERS
-    if not path.is_file():
-        raise _fail(root, f"{PARAMETERS} is missing")
-    try:
-        params = json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise _fail(root, f"{PARAMETERS} is not JSON ({exc})") from None
-    if not isinstance(params, dict):
-        raise _fail(root, f"{PARAMETERS} holds a {type(params).__name__}, not an object")
-    return params
+    return read_json_object(root, PARAMETERS, _fail)
 
 
 def _get(obs: Mapping[str, Any], field: str, where: str) -> Any:
