@@ -217,3 +217,29 @@ def _one_episode(s: st.Store) -> int:
     )
     st.finish_episode(s, episode_id=ep.id)
     return ep.id
+
+
+def test_the_calibration_travels_with_the_episodes_that_used_it(
+    store: st.Store, tmp_path: Path, fresh_store: st.Store
+) -> None:
+    from backend.interop.episodes import read_episode, write_episode
+
+    source = st.Store.open_in(tmp_path / "with-cal")
+    try:
+        params = {"matched_axes": ["z"], "z": {"slope": 812.5, "knee": 0.005}}
+        cal = st.create_calibration(source, params=params, notes="bench run", activate=True)
+        twin = read_episode(store, st.resolve_dataset(store, name="demos")[0])
+        meta = {**twin.meta, "calibration_id": cal.id}
+        new_id = write_episode(source, twin, meta, provenance={"copied_for": "this test"})
+        st.create_dataset(source, name="cal", episode_ids=[new_id])
+        out = export_lerobot(source, dataset="cal", out=tmp_path / "cal-lr").path
+    finally:
+        source.close()
+    info = json.loads((out / "meta/info.json").read_text())
+    assert info["studio"]["calibrations"] == {str(cal.id): params}
+    (ep_id,) = import_lerobot(fresh_store, path=out).episode_ids
+    imported = st.get_calibration(
+        fresh_store, calibration_id=st.get_episode(fresh_store, episode_id=ep_id).calibration_id
+    )
+    assert imported.params == params and not imported.active
+    assert f"calibration {cal.id} there" in imported.notes
