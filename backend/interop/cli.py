@@ -38,7 +38,10 @@ class ExportConfig:
     format: Literal["lerobot", "robomimic"] = field(
         default="lerobot", metadata={"help": "LeRobotDataset v3.0 folder or robomimic hdf5 file"}
     )
-    codec: Literal["av1", "h264"] = field(default="av1", metadata={"help": "LeRobot video codec"})
+    codec: Literal["av1", "h264", "h264-lossless"] = field(
+        default="av1",
+        metadata={"help": "LeRobot video codec (h264-lossless keeps the STS frames exact)"},
+    )
     valid_fraction: float = field(
         default=0.1, metadata={"help": "robomimic: fraction of demos in mask/valid"}
     )

@@ -170,6 +170,8 @@ def feature_spec(name: str, feature: Feature) -> dict[str, object]:
 
 
 def video_spec(height: int, width: int, codec: str) -> dict[str, object]:
+    from backend.interop.video import CODEC_NAMES, CODECS
+
     return {
         "dtype": "video",
         "shape": [height, width, 3],
@@ -177,8 +179,8 @@ def video_spec(height: int, width: int, codec: str) -> dict[str, object]:
         "info": {
             "video.height": height,
             "video.width": width,
-            "video.codec": codec,
-            "video.pix_fmt": "yuv420p",
+            "video.codec": CODEC_NAMES[codec],
+            "video.pix_fmt": CODECS[codec][3],
             "video.is_depth_map": False,
             "video.fps": FPS,
             "video.channels": 3,

@@ -25,6 +25,7 @@ from backend.interop.lerobot_import import import_lerobot, read_info
 from backend.interop.output import check_output, folder_size
 from backend.interop.robomimic import export_robomimic
 from backend.interop.tactile_il import import_tactile_il, read_parameters
+from backend.interop.video import Codec
 from backend.store import values as v
 
 ExportFormat = Literal["lerobot", "robomimic"]
@@ -58,13 +59,13 @@ class ExportRequest:
     dataset: str
     format: ExportFormat = "lerobot"
     name: str | None = None
-    codec: Literal["av1", "h264"] = "av1"
+    codec: Codec = "av1"
     valid_fraction: float = 0.1
 
     def __post_init__(self) -> None:
         v.text("dataset", self.dataset, max_len=64)
         _literal("format", self.format, ExportFormat)
-        _literal("codec", self.codec, Literal["av1", "h264"])
+        _literal("codec", self.codec, Codec)
         if self.name is not None:
             v.name("name", self.name)
         fraction = v.finite("valid_fraction", self.valid_fraction, minimum=0.0)

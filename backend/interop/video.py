@@ -1,9 +1,15 @@
 """Camera frames as mp4 video through PyAV: episodes concatenated in one file, and back.
 
-Frames are (H, W, 3) uint8 RGB; H and W must be even (4:2:0 chroma). Codecs: ``av1``
-(SVT-AV1, LeRobot's own choice) or ``h264`` (x264), both lossy at their default quality
-(AV1 CRF 30, H.264 CRF 23), a keyframe every 2 frames so that a reader can seek to any
-episode quickly. Frame ``i`` of a file has presentation time ``i / fps`` s.
+Frames are (H, W, 3) uint8 RGB; H and W must be even. Codecs: ``av1`` (SVT-AV1, CRF 30,
+4:2:0; LeRobot's own choice), ``h264`` (x264, CRF 23, 4:2:0), both lossy, and
+``h264-lossless`` (x264 RGB, CRF 0: bit-exact frames, about 0.6 x the PNG bytes). A
+keyframe every 2 frames lets a reader seek to any episode quickly. Frame ``i`` of a file
+has presentation time ``i / fps`` s.
+
+Measured on 20 force-matched twin replays: the lossy codecs keep the wrist camera at
+39-40 dB PSNR but the STS frames at 30-31 dB, and F~ recomputed from decoded STS frames
+is 10-14 % off the F~ from the stored frames (sum |dF~| / sum |F~| over contact steps);
+choose ``h264-lossless`` when the STS frames must stay exact.
 """
 
 from __future__ import annotations
@@ -16,12 +22,14 @@ from typing import Any, Literal
 import av
 import numpy as np
 
-Codec = Literal["av1", "h264"]
-CODECS: dict[str, tuple[str, dict[str, str]]] = {
-    "av1": ("libsvtav1", {"g": "2", "crf": "30", "preset": "10"}),
-    "h264": ("libx264", {"g": "2", "crf": "23", "preset": "fast"}),
+Codec = Literal["av1", "h264", "h264-lossless"]
+#: codec -> (encoder, options, pixel format given to the encoder, pixel format stored)
+CODECS: dict[str, tuple[str, dict[str, str], str, str]] = {
+    "av1": ("libsvtav1", {"g": "2", "crf": "30", "preset": "10"}, "yuv420p", "yuv420p"),
+    "h264": ("libx264", {"g": "2", "crf": "23", "preset": "fast"}, "yuv420p", "yuv420p"),
+    "h264-lossless": ("libx264rgb", {"g": "2", "crf": "0", "preset": "fast"}, "rgb24", "gbrp"),
 }
-PIX_FMT = "yuv420p"
+CODEC_NAMES = {"av1": "av1", "h264": "h264", "h264-lossless": "h264"}  # as a decoder names them
 os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 prints its whole config to stderr otherwise
 
 
@@ -33,13 +41,13 @@ class VideoWriter:
             raise ValueError(
                 f"video frames must have even sizes for 4:2:0 chroma, got {width}x{height}"
             )
-        encoder, options = CODECS[codec]
+        encoder, options, pix_fmt, _stored = CODECS[codec]
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self.width, self.height = width, height
         self._container = av.open(str(path), "w", format="mp4")
         self._stream: av.VideoStream = self._container.add_stream(encoder, rate=fps)  # type: ignore[assignment]
-        self._stream.width, self._stream.height, self._stream.pix_fmt = width, height, PIX_FMT
+        self._stream.width, self._stream.height, self._stream.pix_fmt = width, height, pix_fmt
         self._stream.options = dict(options, threads="1")
         self.frames = 0
         self.nbytes = 0

@@ -146,7 +146,7 @@ def test_small_file_limits_roll_data_and_video_over_to_new_files(
         store,
         dataset="demos",
         out=tmp_path / "small",
-        codec="h264",
+        codec="h264-lossless",
         data_files_size_mb=1e-6,
         video_files_size_mb=1e-6,
     ).path
@@ -164,6 +164,8 @@ def test_small_file_limits_roll_data_and_video_over_to_new_files(
     assert back.dataset == "demos-imported"
     for a, b in zip(st.resolve_dataset(store, name="demos"), back.episode_ids, strict=True):
         assert signals(store, a) == signals(fresh_store, b)
+        # lossless H.264: the STS frames (stored as PNG) come back bit for bit
+        np.testing.assert_array_equal(frames(store, a, "sts"), frames(fresh_store, b, "sts"))
 
 
 def test_bad_requests_are_refused_before_anything_is_written(

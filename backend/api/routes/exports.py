@@ -30,7 +30,7 @@ class ExportIn(RequestBody):
     dataset: Name
     format: Literal["lerobot", "robomimic"] = "lerobot"
     name: Name | None = Field(None, description="under <data>/exports; default <dataset>-<format>")
-    codec: Literal["av1", "h264"] = "av1"
+    codec: Literal["av1", "h264", "h264-lossless"] = "av1"
     valid_fraction: float = Field(0.1, ge=0.0, lt=1.0, description="robomimic: mask/valid share")
 
 
