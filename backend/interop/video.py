@@ -2,7 +2,8 @@
 
 Frames are (H, W, 3) uint8 RGB; H and W must be even. Codecs: ``av1`` (SVT-AV1, CRF 30,
 4:2:0; LeRobot's own choice), ``h264`` (x264, CRF 23, 4:2:0), both lossy, and
-``h264-lossless`` (x264 RGB, CRF 0: bit-exact frames, about 0.6 x the PNG bytes). A
+``h264-lossless`` (x264 RGB, CRF 0: bit-exact frames; 20 replays took 63 MB against
+the store's 81 MB of PNG and JPEG frames, but 11 x longer to write than AV1). A
 keyframe every 2 frames lets a reader seek to any episode quickly. Frame ``i`` of a file
 has presentation time ``i / fps`` s.
 

@@ -14,17 +14,13 @@ from backend import store as st
 from backend.interop.requests import ExportRequest
 from studio.ui import forms
 from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
+from studio.ui.train import NO_DATASETS, dataset_options
 
 if TYPE_CHECKING:
     from studio.ui.session import Session
 
 KIND = "export"
-NO_DATASETS = "(no datasets yet)"
 FORMATS = ("lerobot", "robomimic")
-
-
-def _datasets(store: st.Store) -> tuple[str, ...]:
-    return tuple(d.name for d in st.list_datasets(store)) or (NO_DATASETS,)
 
 
 class DatasetExport:
@@ -32,7 +28,7 @@ class DatasetExport:
         self.session = session
         gui = session.gui
         with gui.add_folder("Export a dataset"):
-            options = _datasets(session.store)
+            options = dataset_options(session.store)
             self.dataset = gui.add_dropdown("Dataset to export", options, initial_value=options[0])
             self.format = gui.add_dropdown("Export format", FORMATS, initial_value=FORMATS[0])
             self.name = gui.add_text("Export name", "", hint="default <dataset>-<format>")
@@ -91,7 +87,7 @@ class DatasetExport:
     def refresh(self, select: str | None = None) -> None:
         """New dataset options; keep the choice, or pick ``select`` (a dataset just saved)."""
         current = str(self.dataset.value)
-        options = _datasets(self.session.store)
+        options = dataset_options(self.session.store)
         self.dataset.options = options
         for want in (select, current):
             if want in options:
