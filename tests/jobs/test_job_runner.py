@@ -74,5 +74,7 @@ def test_a_bad_config_fails_the_job_with_the_reason(store):
 
 
 def test_unknown_kind_lists_the_valid_ones(store):
-    with pytest.raises(st.InvalidValue, match="valid kinds: evaluate, export, import, train, variants"):
+    with pytest.raises(
+        st.InvalidValue, match="valid kinds: evaluate, export, import, train, variants"
+    ):
         runner.launch(store, "dance", {})
