@@ -58,12 +58,14 @@ id and every calibration used (params), the export time and the store schema ver
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from backend.interop.episodes import EpisodeData
+from backend.interop.video import CODEC_NAMES, CODECS
 
 CODEBASE_VERSION = "v3.0"
 FPS = 10
@@ -118,8 +120,6 @@ def _done(ep: EpisodeData) -> np.ndarray:
 
 
 def _truth(ep: EpisodeData) -> np.ndarray:
-    import json
-
     return np.array(["" if g is None else json.dumps(g, sort_keys=True) for g in ep.ground_truth])
 
 
@@ -170,8 +170,6 @@ def feature_spec(name: str, feature: Feature) -> dict[str, object]:
 
 
 def video_spec(height: int, width: int, codec: str) -> dict[str, object]:
-    from backend.interop.video import CODEC_NAMES, CODECS
-
     return {
         "dtype": "video",
         "shape": [height, width, 3],
