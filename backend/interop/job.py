@@ -19,14 +19,7 @@ from typing import Any
 from backend import store as st
 from backend.interop.errors import Cancelled
 from backend.interop.requests import ExportRequest, ImportRequest, execute
-from backend.jobs.harness import (
-    EXIT_CANCELLED,
-    EXIT_CONFIG,
-    EXIT_FAILED,
-    EXIT_OK,
-    CancelWatch,
-    job_main,
-)
+from backend.jobs import harness
 
 log = logging.getLogger("backend.interop.job")
 
@@ -37,7 +30,7 @@ KINDS: dict[str, type[ExportRequest] | type[ImportRequest]] = {
 }
 
 
-def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
+def _run(store: st.Store, data_dir: Path, job: Any, watch: harness.CancelWatch) -> int:
     kind = KINDS.get(job.kind)
     if kind is None:
         st.update_job(
@@ -46,7 +39,7 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
             status="failed",
             message=f"bad config: job kind {job.kind!r}; this module runs {', '.join(KINDS)}",
         )
-        return EXIT_CONFIG
+        return harness.EXIT_CONFIG
 
     def report(fraction: float, message: str) -> None:
         st.update_job(store, job_id=job.id, progress=min(max(fraction, 0.0), 1.0), message=message)
@@ -56,28 +49,24 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
         result = execute(req, store, req.location_in(data_dir), progress=report, cancelled=watch)
     except Cancelled as exc:
         st.update_job(store, job_id=job.id, status="cancelled", message=f"{exc}; nothing was kept")
-        return EXIT_CANCELLED
+        return harness.EXIT_CANCELLED
     except (st.InvalidValue, st.NotFound, st.Conflict) as exc:
         st.update_job(store, job_id=job.id, status="failed", message=f"bad config: {exc}")
-        return EXIT_CONFIG
+        return harness.EXIT_CONFIG
     except Exception as exc:
         log.exception("%s job %d failed", job.kind, job.id)
         st.update_job(store, job_id=job.id, status="failed", message=f"{type(exc).__name__}: {exc}")
-        return EXIT_FAILED
+        return harness.EXIT_FAILED
     what = result.get("path") or f"dataset {result.get('dataset')!r}"
+    message = f"{job.kind} done: {what}"
     st.update_job(
-        store,
-        job_id=job.id,
-        status="succeeded",
-        progress=1.0,
-        result=result,
-        message=f"{job.kind} done: {what}",
+        store, job_id=job.id, status="succeeded", progress=1, result=result, message=message
     )
-    return EXIT_OK
+    return harness.EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return job_main(argv, "python -m backend.interop.job", _run, "starting")
+    return harness.job_main(argv, "python -m backend.interop.job", _run, "starting")
 
 
 if __name__ == "__main__":
