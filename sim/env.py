@@ -10,7 +10,9 @@ visual). Observations are a dict: ``wrist_rgb`` and ``sts_rgb`` (120, 212, 3) ui
 ``tool_pos`` (3,) m and ``tool_quat`` (4,) wxyz (world), ``rel_pose`` (7,) the tool
 pose relative to the episode's start (xyz in the start tool frame, quaternion), and
 ``sts_mode``. Ground truth goes in ``info["truth"]``, never in the observation.
-Reward is 1 on the step the task succeeds, else 0.
+Reward is 1 on the step the task succeeds, else 0. ``reset(seed=s)`` gives the same
+episode for the same ``s`` and actions whatever the env ran before; a failure of the
+twin itself raises :class:`sim.errors.TwinFailure` (a refused action ActionError).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.errors import ActionError
+from sim.errors import ActionError, twin_call
 from sim.tasks import MAX_STEPS, EpisodeJudge, Outcome, get_task
 from sim.transforms import quat_conj, quat_mul, quat_to_mat
 from sim.twin import Twin, TwinConfig
@@ -45,6 +47,7 @@ class StsEnv:
         self._start: tuple[np.ndarray, np.ndarray] | None = None
         self.outcome = Outcome(False, False, "")
 
+    @twin_call
     def reset(self, *, seed: int, options: dict | None = None) -> tuple[dict, dict]:
         self.twin.reset(self.spec.name, seed)
         mode = (options or {}).get("sts_mode", "visual")
@@ -54,6 +57,7 @@ class StsEnv:
         self.outcome = Outcome(False, False, "")
         return self._observe(), {"truth": self.twin.ground_truth(), "start_q": self.twin.q()}
 
+    @twin_call
     def step(self, action) -> tuple[dict, float, bool, bool, dict]:
         a = np.asarray(action, float)
         if a.shape not in ((6,), (7,)):

@@ -8,6 +8,12 @@ torques every other step (500 Hz, held between); the policy interface runs at 10
 advances 0.1 s). Frames and units are in the module docstrings of ``sim``: world z
 up, the tool frame is the STS membrane (site ``tool``, +z out of the membrane),
 quaternions wxyz.
+
+Reset means reset: after :meth:`Twin.reset` everything that shapes the episode (MuJoCo
+state and solver warm-start, doors and hinge locks, controller, hand, the STS's mode
+history and image noise) depends only on the task and the seed, never on what ran
+before. Entry points that step, reset or draw raise :class:`sim.errors.TwinFailure`
+when the twin itself fails (also when MuJoCo finds the physics diverged and resets it).
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import numpy as np
 from sim import scene
 from sim.cabinet import DOORS, DoorModel, HingeSpring
 from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
-from sim.errors import ActionError, IKError
+from sim.errors import ActionError, IKError, TwinFailure, twin_call
 from sim.ik import solve_ik
 from sim.tasks import (
     OPEN_ANGLE,
@@ -65,6 +71,18 @@ class TwinConfig:
     sts_latency_frames: int = 0  # 1 = the mode change shows one frame late
 
 
+_BAD_PHYSICS = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
+
+
+def _bad_physics_count(data: mujoco.MjData) -> int:
+    """How often MuJoCo has reset ``data`` for diverged physics since the last reset."""
+    return sum(int(data.warning[w].number) for w in _BAD_PHYSICS)
+
+
 class Twin:
     """The simulated rig. See the module docstring for threading and units."""
 
@@ -102,9 +120,11 @@ class Twin:
         self._renderer: mujoco.Renderer | None = None
         self._sts = None
         self._nominal_cache: dict[str, np.ndarray] = {}
+        self._episode_seed = 0
         self.reset_to_joints(Q_SEED)
 
     # ----------------------------------------------------------------- reset
+    @twin_call
     def reset(self, task: str, seed: int) -> None:
         """Put the doors in the task's start state and the tool at the seeded start pose."""
         spec = get_task(task)
@@ -117,7 +137,7 @@ class Twin:
         pos, quat = randomise_start(pos, quat, spec, seed)
         q = solve_ik(self.model, pos, quat, q_nominal, iters=500)
         self.task, self.seed = spec, int(seed)
-        self._reset_state(q)
+        self._reset_state(q, int(seed))
 
     def _set_doors(self, spec: TaskSpec) -> None:
         """Unlocked doors, the task's door at its start angle, the other one closed."""
@@ -163,6 +183,7 @@ class Twin:
             self._nominal_cache[spec.name] = best
         return self._nominal_cache[spec.name]
 
+    @twin_call
     def reset_calibration(
         self, seed: int, gap: tuple[float, float] = (0.001, 0.003), lateral: float = 0.004
     ) -> None:
@@ -179,7 +200,7 @@ class Twin:
         side = quat_to_mat(quat)[:, :2] @ rng.uniform(-lateral, lateral, 2)
         pos = point - rng.uniform(*gap) * press + side
         q = solve_ik(self.model, pos, quat, self.q())
-        self._reset_state(q)
+        self._reset_state(q, int(seed))
         self.doors.lock("knob", True)
 
     def nominal_start_pose(self, spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -188,9 +209,11 @@ class Twin:
         door_normal = -rot[:, 0]  # door bodies' -x faces the robot
         return nominal_start(contact, press, door_normal, spec)
 
-    def reset_to_joints(self, q: np.ndarray, task: str | None = None) -> None:
+    @twin_call
+    def reset_to_joints(self, q: np.ndarray, task: str | None = None, seed: int = 0) -> None:
         """Start from joint angles ``q`` (7,) rad, e.g. a raw demo's stored start joints;
-        with ``task`` the doors are put in that task's start state."""
+        with ``task`` the doors are put in that task's start state; ``seed`` seeds the
+        STS image noise."""
         q = np.asarray(q, float)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             raise ActionError(f"start joints must be 7 finite angles in rad, got {q!r}")
@@ -199,10 +222,11 @@ class Twin:
             spec = get_task(task)
             self._set_doors(spec)
             self.task = spec
-        self._reset_state(q)
+        self._reset_state(q, int(seed))
 
-    def _reset_state(self, q: np.ndarray) -> None:
+    def _reset_state(self, q: np.ndarray, seed: int) -> None:
         self._physics_count = 0
+        self._episode_seed = seed
         self.data.qpos[:7] = q
         self.data.qvel[:] = 0.0
         self.data.xfrc_applied[:] = 0.0
@@ -216,10 +240,12 @@ class Twin:
         self._hand_wrench[:] = 0.0
         self._hand_target = None
         self._hand_idle = False
+        for k in self._max_closing:  # the last episode's slam must not show in this one
+            self._max_closing[k] = 0.0
         self.step_count = 0
         self.sts_mode = "tactile"
         if self._sts is not None:
-            self._sts.reset()
+            self._sts.reset(seed)
 
     # ----------------------------------------------------------------- commands
     def set_freedrive(self, on: bool) -> None:
@@ -325,9 +351,14 @@ class Twin:
         self.sts_mode = mode
 
     # ----------------------------------------------------------------- stepping
+    @twin_call
     def step_control(self) -> None:
-        """Advance one policy period (1 / control_hz s) of physics under the controller."""
+        """Advance one policy period (1 / control_hz s) of physics under the controller.
+
+        Raises TwinFailure when MuJoCo found the physics diverged (it then resets the
+        state itself, which must not pass for the episode going on)."""
         d = self.data
+        bad = _bad_physics_count(d)
         for k in self._max_closing:
             self._max_closing[k] = 0.0
         dof = self.doors.dof_adr
@@ -338,6 +369,11 @@ class Twin:
                 if closing > self._max_closing[k]:
                     self._max_closing[k] = closing
         self.step_count += 1
+        if _bad_physics_count(d) != bad:
+            raise TwinFailure(
+                f"the physics diverged in step {self.step_count} (MuJoCo found a non-finite "
+                "or huge position, velocity or acceleration and reset the state)"
+            )
 
     def physics_step(self) -> None:
         """One physics step; the controller's torques are recomputed every
@@ -419,6 +455,7 @@ class Twin:
             touching = touching or f6[0] > 1e-6
         return touching, np.concatenate([rot.T @ force, rot.T @ torque])
 
+    @twin_call
     def ground_truth(self) -> dict:
         """Per-step truth for analysis (never a policy input): finger-handle contact, the
         true contact wrench (tool frame), the task door's angle (rad) and speed (rad/s),
@@ -446,6 +483,7 @@ class Twin:
             flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
         return self._renderer
 
+    @twin_call
     def render_wrist(self) -> np.ndarray:
         """Wrist camera image (120, 212, 3) uint8 RGB."""
         r = self.renderer
@@ -460,8 +498,10 @@ class Twin:
 
             config = StsSimConfig(mode_latency_frames=self.config.sts_latency_frames)
             self._sts = StsSimulator(self.model, self.renderer, config)
+            self._sts.reset(self._episode_seed)
         return self._sts
 
+    @twin_call
     def render_sts(self) -> np.ndarray:
         """STS camera image (120, 212, 3) uint8 RGB in the current mode."""
         return self.sts.render(self.data, self.sts_mode)

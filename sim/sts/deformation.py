@@ -14,6 +14,13 @@ Per frame (all lengths m, tool frame, membrane rest plane z = 0):
    contact centre, with a Gaussian falloff of width ``falloff_m`` outside the
    footprint; shear saturates at mu F_n (slip); a radial dilation ``dilation * w``
    pushes dots away from the contact centre.
+
+The model is total: every state gives finite dots in front of the camera. The gel is
+``thickness`` deep (the pad's normal travel in the model, at most half the camera's
+standoff): beyond ``KNEE`` of it a cell stiffens without bound, as a gel bottoming out
+on its window does, so no indentation reaches the thickness however hard or small the
+contact; the stuck patch shears at most the pad's lateral travel and twists at most its
+twist range. Where one of these bounds acts, :attr:`Deformation.saturated` names it.
 """
 
 from __future__ import annotations
@@ -28,6 +35,13 @@ from sim.sts.forces import PadWrench
 from sim.sts.geometry import SensorGeometry
 
 DILATION_CORE_M = 0.001
+#: Fraction of the gel's thickness up to which it is a linear Winkler foundation.
+KNEE = 0.75
+#: Bisection steps of the stiffened solve (the bracket shrinks below 1e-15 of the gel).
+BISECTION_STEPS = 50
+#: Gel bounds used when the model's pad joints are not limited: thickness (m), lateral
+#: travel (m), twist (rad).
+DEFAULT_GEL = (0.006, 0.007, 0.35)
 #: Shear at or above this fraction of mu F_n counts as slipping (sliding friction in
 #: the solver settles a little below the static cap).
 SLIP_FRACTION = 0.95
@@ -50,6 +64,61 @@ def winkler_depth(gap: np.ndarray, force: float, modulus: float, cell_area: floa
     return float(d[ok[0]])
 
 
+def foundation_load(w: np.ndarray, thickness: float) -> np.ndarray:
+    """Cell load per unit modulus and area (m) at indentation ``w`` (m) of a gel
+    ``thickness`` deep: ``w`` up to ``KNEE * thickness``, then stiffening smoothly (same
+    slope at the knee) and without bound as ``w`` reaches the thickness."""
+    knee = KNEE * thickness
+    over = np.maximum(w - knee, 0.0)
+    room = np.maximum(thickness - w, 0.0)
+    with np.errstate(divide="ignore"):
+        extra = np.where(room > 0, over**2 / np.where(room > 0, room, 1.0), np.inf)
+    return np.where(w > knee, w + extra, w)
+
+
+def bounded_winkler_depth(
+    gap: np.ndarray, force: float, modulus: float, cell_area: float, thickness: float
+) -> tuple[float, bool]:
+    """(indenter depth d m, saturated) of the Winkler solve with a gel ``thickness`` deep.
+
+    Where the linear solve (:func:`winkler_depth`) keeps every cell below the knee it is
+    the answer; otherwise d solves ``modulus * cell_area * sum(foundation_load(d - gap))
+    = force`` (bisection), so that every indentation d - gap stays below ``thickness``.
+    """
+    depth = winkler_depth(gap, force, modulus, cell_area)
+    h = gap[np.isfinite(gap)]
+    if not np.isfinite(depth) or depth - h.min() <= KNEE * thickness:
+        return depth, False
+    target = force / (modulus * cell_area)
+    lo, hi = float(h.min()), min(depth, float(h.min()) + thickness)
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        if foundation_load(np.maximum(mid - h, 0.0), thickness).sum() < target:
+            lo = mid
+        else:
+            hi = mid
+    return lo, True
+
+
+def gel_bounds(model: mujoco.MjModel, geo: SensorGeometry) -> tuple[float, float, float]:
+    """(thickness m, lateral travel m, twist rad) of the gel: the travel of the pad's
+    normal, shear and twist joints in ``model`` (:data:`DEFAULT_GEL` for a joint that has
+    no limit), the thickness at most half the camera's standoff."""
+
+    def travel(name: str, default: float, one_sided: bool = False) -> float:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid < 0 or not model.jnt_limited[jid]:
+            return default
+        lo, hi = (float(x) for x in model.jnt_range[jid])
+        out = -lo if one_sided else min(-lo, hi)
+        return out if out > 0 else default
+
+    thickness = travel("sts_pad_z", DEFAULT_GEL[0], one_sided=True)
+    lateral = min(travel("sts_pad_x", DEFAULT_GEL[1]), travel("sts_pad_y", DEFAULT_GEL[1]))
+    twist = travel("sts_pad_twist", DEFAULT_GEL[2])
+    return min(thickness, 0.5 * geo.standoff_m), lateral, twist
+
+
 @dataclass(frozen=True)
 class Deformation:
     """One frame's membrane state (see module docstring for frames and units)."""
@@ -65,6 +134,7 @@ class Deformation:
     shear_used: np.ndarray
     twist_rad: float
     slipping: bool
+    saturated: tuple[str, ...] = ()  # bounds that acted: "force", "indentation", "shear", "twist"
 
 
 class DeformationModel:
@@ -114,6 +184,7 @@ class DeformationModel:
         # patch weight: distance from a dot to the nearest footprint cell, beyond half a cell
         dist = np.maximum(np.sqrt(d2) - 0.5 * self.cell_step, 0.0)
         self.falloff = np.exp(-((dist / c.falloff_m) ** 2))
+        self.thickness, self.lateral_travel, self.twist_travel = gel_bounds(model, geo)
 
     def gap(self, data: mujoco.MjData) -> np.ndarray:
         """(R,) m tool-z of the first non-robot surface along each ray; +inf for none."""
@@ -125,29 +196,45 @@ class DeformationModel:
             self._geomid, self._dist, None, len(self.cells), self.cutoff,
         )  # fmt: skip
         hit = (self._geomid >= 0) & (self._dist >= 0) & (self._dist <= self.cutoff)
+        hit &= np.isfinite(self._dist)
         z = self.geo.cam_in_tool_pos[2] + self._dist * self.ray_dirs_tool[:, 2]
         return np.where(hit, z, np.inf)
 
     def solve(self, data: mujoco.MjData, wrench: PadWrench) -> Deformation:
         c = self.config
+        saturated: list[str] = []
         gap = self.gap(data)
         fn = wrench.normal
+        if not np.isfinite(fn):
+            fn = 0.0  # not a physical state: draw the rest membrane and say so
+            saturated.append("force")
+        wc = np.asarray(wrench.centre, float)[:2]
+        wc = wc if np.all(np.isfinite(wc)) else np.zeros(2)
         if fn > 0 and not np.isfinite(gap).any():
             # touched outside the rays' view (e.g. at the rim): a default round indenter
-            rel = self.cells[:, :2] - wrench.centre[:2]
+            rel = self.cells[:, :2] - wc
             gap = (rel**2).sum(1) / (2 * c.default_radius_m)
-        depth = winkler_depth(gap, fn, c.foundation_modulus, self.cell_area)
+        depth, bottomed = bounded_winkler_depth(
+            gap, fn, c.foundation_modulus, self.cell_area, self.thickness
+        )
+        if bottomed:
+            saturated.append("indentation")
         ind = np.maximum(depth - gap, 0.0) if np.isfinite(depth) else np.zeros(len(gap))
+        ind = np.where(np.isfinite(ind), ind, 0.0)  # rays that saw nothing
         foot = ind > 0
         if foot.any():
             centre = (ind[:, None] * self.cells[:, :2]).sum(0) / ind.sum()
             patch = self.falloff[:, foot].max(1)
         else:
-            centre = wrench.centre[:2].copy()
+            centre = wc.copy()
             patch = np.zeros(len(self.dots_rest))
         w = self.smooth @ ind
         shear = np.asarray(wrench.shear, float).copy()
-        cap = wrench.friction * fn
+        if not np.all(np.isfinite(shear)):
+            shear[:] = 0.0
+            saturated.append("force")
+        friction = wrench.friction if np.isfinite(wrench.friction) else 0.0
+        cap = friction * fn
         mag = float(np.linalg.norm(shear))
         slipping = bool(fn > 0 and mag >= SLIP_FRACTION * cap)
         if mag > cap:
@@ -155,7 +242,16 @@ class DeformationModel:
         if not foot.any():
             shear[:] = 0.0
         k_t, k_th = self.stiffness
-        theta = wrench.torque_z / k_th if foot.any() else 0.0
+        shift = shear / k_t
+        travel = float(np.linalg.norm(shift))
+        if travel > self.lateral_travel:  # the gel shears no further than the pad can
+            shift *= self.lateral_travel / travel
+            saturated.append("shear")
+        tz = wrench.torque_z if np.isfinite(wrench.torque_z) else 0.0
+        theta = tz / k_th if foot.any() else 0.0
+        if abs(theta) > self.twist_travel:
+            theta = float(np.copysign(self.twist_travel, theta))
+            saturated.append("twist")
         rel = self.dots_rest - centre
         ang = theta * patch
         cos, sin = np.cos(ang), np.sin(ang)
@@ -163,9 +259,10 @@ class DeformationModel:
             (cos * rel[:, 0] - sin * rel[:, 1], sin * rel[:, 0] + cos * rel[:, 1])
         )
         radial = rel / np.sqrt((rel**2).sum(1) + DILATION_CORE_M**2)[:, None]
-        xy = centre + rot + patch[:, None] * (shear / k_t) + (c.dilation * w)[:, None] * radial
+        xy = centre + rot + patch[:, None] * shift + (c.dilation * w)[:, None] * radial
         pts = np.column_stack((xy, -w))
         px, cam_depth = self.geo.project(pts)
+        # w < thickness <= standoff / 2 keeps every dot at least half the standoff away
         radius = c.dot_radius_px * self.geo.standoff_m / cam_depth
         return Deformation(
             gap=gap.reshape(c.ray_rows, c.ray_cols),
@@ -179,4 +276,5 @@ class DeformationModel:
             shear_used=shear,
             twist_rad=float(theta),
             slipping=slipping,
+            saturated=tuple(dict.fromkeys(saturated)),
         )

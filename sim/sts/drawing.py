@@ -42,14 +42,27 @@ class FrameDrawer:
         self._noise = rng.normal(0.0, c.noise, (NOISE_TABLES, h, w, 3)).astype(np.float32)
         self._rng = rng
 
+    def reseed(self, seed: int) -> None:
+        """Restart the frame-to-frame noise from a state that depends only on ``seed``
+        and the config's seed (the noise tables themselves stay)."""
+        self._rng = np.random.default_rng([self.config.seed, int(seed)])
+
     def coverage(self, dots_px: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
         """(H, W) float32 anti-aliased coverage in [0, 1] of discs at (N, 2) px, radii (N,)."""
         mask = self._mask
         mask[:] = 0
         scale = float(1 << SHIFT)
+        h, w = mask.shape
+        xy = np.asarray(dots_px, float).reshape(-1, 2)
+        r = np.asarray(radius_px, float).reshape(-1)
+        # only finite discs of positive radius that reach the image: a dot pushed out of
+        # view is not drawn, and no coordinate leaves cv2's integer range
+        seen = np.isfinite(xy).all(1) & np.isfinite(r) & (r > 0)
+        seen &= (xy[:, 0] > -r) & (xy[:, 0] < w - 1 + r) & (xy[:, 1] > -r) & (xy[:, 1] < h - 1 + r)
+        xy, r = xy[seen], np.minimum(r[seen], float(max(h, w)))
         # cv2 puts integer coordinates at pixel centres, as our pixel convention does
-        centres = np.rint(np.asarray(dots_px) * scale).astype(np.int64).tolist()
-        radii = np.rint(np.asarray(radius_px) * scale).astype(np.int64).tolist()
+        centres = np.rint(xy * scale).astype(np.int64).tolist()
+        radii = np.rint(r * scale).astype(np.int64).tolist()
         for (x, y), r in zip(centres, radii, strict=True):
             cv2.circle(mask, (x, y), r, 255, -1, cv2.LINE_AA, SHIFT)
         return cv2.multiply(mask, 1.0 / 255.0, dtype=cv2.CV_32F)
@@ -74,6 +87,8 @@ class FrameDrawer:
         ``indentation`` (rows, cols) m on a grid spanning the image brightens the imprint."""
         c = self.config
         base: np.ndarray = self.tactile_base
+        if indentation is not None:
+            indentation = np.nan_to_num(indentation, nan=0.0, posinf=0.0, neginf=0.0)
         if indentation is not None and c.contact_shading > 0 and indentation.max() > 0:
             w = cv2.resize(indentation.astype(np.float32), (c.width, c.height))
             gain = 1.0 + c.contact_shading * np.tanh(w * (1.0 / c.shading_depth_m))

@@ -75,10 +75,13 @@ class StsSimulator:
         """(N, 2) px dot positions at rest (row-major: dot_rows rows of dot_cols)."""
         return self.deformation_model.dots_rest_px.copy()
 
-    def reset(self) -> None:
-        """Forget the mode history (the next frame shows the mode it is asked for)."""
+    def reset(self, seed: int = 0) -> None:
+        """Start an episode: forget the mode history (the next frame shows the mode it is
+        asked for) and restart the image noise from ``seed``, so that what the sensor
+        shows depends on the episode's seed alone, not on the frames drawn before."""
         self._requested.clear()
         self._last = {}
+        self.drawer.reseed(seed)
 
     def wrench(self, data: mujoco.MjData) -> PadWrench:
         """The wrench on the pad used for the image (tool frame; see sim.sts.forces)."""
@@ -132,7 +135,9 @@ class StsSimulator:
         normal_force N (>= 0), shear_force (2,) N, torque_z Nm (about the contact
         centre), torque_z_tool Nm (about the tool origin), force (3,) N: the wrench
         on the pad, tool frame; friction: the contact pair's sliding coefficient;
-        slipping: shear at the friction limit mu F_n; shear_used (2,) N after the cap;
+        slipping: shear at the friction limit mu F_n; saturated: a bound of the gel
+        model acted (saturation names which: "force", "indentation", "shear", "twist";
+        see sim.sts.deformation); shear_used (2,) N after the cap;
         twist_rad: stuck-patch twist; contact_centre (3,) m tool frame.
         gap, indentation (ray_rows, ray_cols) m, footprint (bool, same shape): the
         ray grid's object distance beyond the rest membrane, the indentation and the
@@ -158,6 +163,8 @@ class StsSimulator:
             "friction": w.friction,
             "n_contacts": w.n_contacts,
             "slipping": d.slipping,
+            "saturated": bool(d.saturated),
+            "saturation": list(d.saturated),
             "shear_used": d.shear_used.copy(),
             "twist_rad": d.twist_rad,
             "contact_centre": d.centre.copy(),
