@@ -8,6 +8,8 @@ Fidelity: R^2 of the processed F~ against K e of the twin's impedance controller
 (:mod:`sim.sts.sweeps`): normal (F~z vs K e_z over presses, two-segment piecewise
 linear, continuous, first segment through the origin), shear_x / shear_y (F~x, F~y vs
 K e_x, K e_y in stuck shear, linear), torque (tau~z vs K e_rz over twists, linear).
+``saturated_frames`` counts the frames in which a bound of the gel model acted
+(:mod:`sim.sts.deformation`); inside the calibration range it should be 0.
 """
 
 from __future__ import annotations
@@ -158,6 +160,7 @@ def _measure(cfg: SensorBenchConfig) -> dict:
             "torque_nm": [float(ke_t[:, 5].min()), float(ke_t[:, 5].max())] if len(ke_t) else [],
         },
         "frames": {k: len(v) for k, v in runner.times.items()},
+        "saturated_frames": runner.saturated,
         "object": cfg.obj,
         "wall_s": time.perf_counter() - t_start,
     }
@@ -177,6 +180,7 @@ def _table(result: dict) -> str:
         ("torque", ""),
     ):
         lines.append(f"{'r2.' + k:<16}{result['r2'][k]:>10.4f}  {target}")
+    lines.append(f"{'saturated':<16}{result['saturated_frames']:>10}  frames where the gel model hit a bound")
     lines.append("")
     lines.append(f"samples {result['samples']}, K e ranges {result['ranges']}")
     return "\n".join(lines)

@@ -205,7 +205,8 @@ class DeformationModel:
         saturated: list[str] = []
         gap = self.gap(data)
         fn = wrench.normal
-        if not np.isfinite(fn):
+        force_ok = bool(np.all(np.isfinite(wrench.force)))
+        if not force_ok:
             fn = 0.0  # not a physical state: draw the rest membrane and say so
             saturated.append("force")
         wc = np.asarray(wrench.centre, float)[:2]
@@ -229,10 +230,7 @@ class DeformationModel:
             centre = wc.copy()
             patch = np.zeros(len(self.dots_rest))
         w = self.smooth @ ind
-        shear = np.asarray(wrench.shear, float).copy()
-        if not np.all(np.isfinite(shear)):
-            shear[:] = 0.0
-            saturated.append("force")
+        shear = np.asarray(wrench.shear, float).copy() if force_ok else np.zeros(2)
         friction = wrench.friction if np.isfinite(wrench.friction) else 0.0
         cap = friction * fn
         mag = float(np.linalg.norm(shear))

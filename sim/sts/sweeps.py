@@ -46,6 +46,7 @@ class SweepRunner:
         self.times: dict[str, list[float]] = {"tactile": [], "visual": [], "processing": []}
         self.frames: list[np.ndarray] = []
         self.last = np.zeros(4)
+        self.saturated = 0  # frames where a bound of the gel model acted
 
     def frame(self, mode: str = "tactile") -> None:
         """Advance 0.1 s, render a frame in ``mode`` and (tactile) process it."""
@@ -54,6 +55,7 @@ class SweepRunner:
         img = self.sensor.render(self.rig.data, mode)
         t1 = time.perf_counter()
         self.times[mode].append((t1 - t0) * 1e3)
+        self.saturated += bool(self.sensor.ground_truth().get("saturated"))
         if mode == "tactile":
             reading = self.processor.process(img)
             self.times["processing"].append((time.perf_counter() - t1) * 1e3)

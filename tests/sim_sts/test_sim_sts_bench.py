@@ -33,6 +33,7 @@ def test_bench_sensor_prints_table_and_json():
         assert result[key] > 0
     assert set(result["r2"]) == {"normal", "shear_x", "shear_y", "torque"}
     assert result["r2"]["shear_x"] > 0.9 and result["r2"]["shear_y"] > 0.9
+    assert result["saturated_frames"] == 0  # calibration-sized sweeps stay in the linear gel
 
 
 def test_bench_sensor_refuses_bad_options_with_exit_2():
