@@ -1,13 +1,16 @@
 """``sts-studio eval MODEL``: roll a registered policy out on the twin, store every rollout.
 
 The paper's protocol is 10 test episodes per trained seed at a fixed test seed: episode i
-uses seed ``test_seed + i``, so every policy meets the same start poses.
+uses seed ``test_seed + i``, so every policy meets the same start poses. A rollout the twin
+failed (not the policy) is listed as ``twin`` and counted apart; ``--json`` prints the
+summary as one JSON object on the last line.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from backend import store as st
@@ -30,6 +33,7 @@ class EvalConfig:
     test_seed: int = field(default=1000, metadata={"help": "seed of the first test episode"})
     max_steps: int | None = field(default=None, metadata={"help": "cut episodes short (checks)"})
     data: Path | None = field(default=None, metadata={"help": "data folder"})
+    json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -62,7 +66,23 @@ def run(config: EvalConfig) -> int:
     )
     print(f"{'seed':>6}  {'result':<8}  {'steps':>5}  {'episode':>7}  reason")
     for r in summary.rollouts:
-        result = "success" if r.success else "failure"
+        result = "success" if r.success else "twin" if r.twin_failure else "failure"
         print(f"{r.seed:>6}  {result:<8}  {r.steps:>5}  {r.episode_id!s:>7}  {r.reason}")
-    print(f"success rate {summary.success_rate:.0%} ({len(summary.rollouts)} episodes)")
+    print(
+        f"success rate {summary.success_rate:.0%} ({len(summary.rollouts)} episodes; "
+        f"{summary.policy_failures} policy failures, {summary.twin_failures} twin failures)"
+    )
+    if config.json:
+        print(
+            json.dumps(
+                {
+                    "model_id": model.id,
+                    "task": config.task,
+                    "success_rate": summary.success_rate,
+                    "policy_failures": summary.policy_failures,
+                    "twin_failures": summary.twin_failures,
+                    "rollouts": [asdict(r) for r in summary.rollouts],
+                }
+            )
+        )
     return 0

@@ -4,7 +4,9 @@ Config (the job's frozen JSON object): ``model_id`` (a registered model), ``task
 ``episodes`` (default 10), ``test_seed`` (default 1000: episode i uses seed test_seed + i),
 ``max_steps`` (optional cut, for checks). Every rollout is stored as a ``rollout`` episode
 with the model as its policy; progress is episodes done / episodes, the message says the
-last verdict, and ``result`` holds the success rate and one row per rollout. Cancellation
+last verdict, and ``result`` holds the success rate, the failures of the policy and of the
+twin counted apart (``policy_failures``, ``twin_failures``: a rollout the twin failed is
+aborted with the error and the job goes on) and one row per rollout. Cancellation
 (SIGTERM/SIGINT or the cancel flag) aborts the rollout in progress (kept for review) and
 records ``cancelled``. Exit codes as in :mod:`backend.jobs.harness`.
 """
@@ -93,16 +95,19 @@ def _evaluate(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> 
 
     def summary() -> dict[str, Any]:
         wins = sum(r["success"] for r in rows)
+        twin = sum(r["twin_failure"] for r in rows)
         return {
             "model_id": model.id,
             "task": request.task,
             "rollouts": rows,
             "success_rate": wins / len(rows) if rows else 0.0,
+            "policy_failures": len(rows) - wins - twin,
+            "twin_failures": twin,
         }
 
     def report(r: RolloutResult) -> None:
         rows.append(asdict(r))
-        verdict = "success" if r.success else f"failure ({r.reason})"
+        verdict = "success" if r.success else f"{_failure(r)} ({r.reason})"
         store_jobs.update_job(
             store,
             job_id=job_id,
@@ -139,14 +144,19 @@ def _evaluate(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> 
         )
         return EXIT_FAILED
     s = summary()
+    twin = f", {s['twin_failures']} failed in the twin" if s["twin_failures"] else ""
     store_jobs.update_job(
         store,
         job_id=job_id,
         status="succeeded",
         result=s,
-        message=f"{request.task}: {s['success_rate']:.0%} success over {len(rows)} episodes",
+        message=f"{request.task}: {s['success_rate']:.0%} success over {len(rows)} episodes{twin}",
     )
     return EXIT_OK
+
+
+def _failure(r: RolloutResult) -> str:
+    return "twin failure" if r.twin_failure else "failure"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -7,7 +7,10 @@ pose and the 5 previous ones), act, step. Steps are recorded as the rig records 
 state after each 10 Hz period (pose, images, mode, ground truth) with the action applied in
 it (the capped 6-DoF delta and the commanded mode); the episode ends ``success`` or ``failure`` with
 the twin's reason. A non-finite action aborts the episode (kept for review) and counts as a
-failure.
+failure of the policy. A failure of the twin itself (an exception while resetting, stepping
+or drawing: :class:`sim.errors.TwinFailure`) aborts that episode with the exception's text
+as its reason, keeps the steps recorded so far, counts as a *twin* failure (apart from the
+policy's) and the evaluation goes on with the next seed.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
 from models.poses import PoseHistory
 from sim.env import StsEnv
-from sim.errors import ActionError
+from sim.errors import ActionError, SimError
 
 log = logging.getLogger(__name__)
 CONTROL_DT_S = 0.1
@@ -32,13 +35,15 @@ CONTROL_DT_S = 0.1
 
 @dataclass(frozen=True)
 class RolloutResult:
-    """One evaluation episode: its seed, verdict, length and store id (None if not stored)."""
+    """One evaluation episode: its seed, verdict, length and store id (None if not stored);
+    ``twin_failure``: it ended because the twin failed, not the policy."""
 
     seed: int
     success: bool
     reason: str
     steps: int
     episode_id: int | None
+    twin_failure: bool = False
 
 
 @dataclass(frozen=True)
@@ -48,7 +53,16 @@ class EvalSummary:
 
     @property
     def success_rate(self) -> float:
+        """Successes over all rollouts (a twin failure counts as not a success)."""
         return sum(r.success for r in self.rollouts) / max(len(self.rollouts), 1)
+
+    @property
+    def twin_failures(self) -> int:
+        return sum(r.twin_failure for r in self.rollouts)
+
+    @property
+    def policy_failures(self) -> int:
+        return sum(not r.success and not r.twin_failure for r in self.rollouts)
 
 
 def _initial_mode(policy: Policy) -> str:
@@ -74,25 +88,16 @@ def rollout(
     (outcome ``unknown``; for quick checks, not for success rates). ``should_stop`` is
     checked every step: the episode is then aborted and EvaluationCancelled raised."""
     mode = _initial_mode(policy)
-    obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
+    try:
+        obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
+    except SimError as exc:  # the start pose could not be set up: no steps to keep
+        episode_id = _begin(store, env, policy, seed, policy_id, None, None)
+        return _twin_failed(store, episode_id, seed, 0, exc)
     start = np.concatenate([obs["tool_pos"], obs["tool_quat"]])
     history = PoseHistory(start)
-    episode_id: int | None = None
-    if store is not None:
-        episode_id = st.begin_episode(
-            store,
-            kind="rollout",
-            task=env.spec.name,
-            start_tool_pose=list(start),
-            start_joints=[float(q) for q in env.twin.q()],
-            seed=int(seed),
-            policy_id=policy_id,
-            settings={
-                "observations": list(policy.spec.observations),
-                "mode_output": policy.spec.has_mode,
-                "profile": policy.metadata.get("profile"),
-            },
-        ).id
+    episode_id = _begin(
+        store, env, policy, seed, policy_id, list(start), [float(q) for q in env.twin.q()]
+    )
     limit = max_steps if max_steps is not None else 10**9
     steps = 0
     try:
@@ -123,9 +128,16 @@ def rollout(
         if store is not None and episode_id is not None:
             st.abort_episode(store, episode_id=episode_id, reason=f"action refused: {exc}")
         return RolloutResult(seed, False, f"action refused: {exc}", steps, episode_id)
+    except SimError as exc:
+        return _twin_failed(store, episode_id, seed, steps, exc)
     except BaseException as exc:
         if store is not None and episode_id is not None:
-            why = "evaluation cancelled" if isinstance(exc, EvaluationCancelled) else "interrupted"
+            if isinstance(exc, EvaluationCancelled):
+                why = "evaluation cancelled"
+            elif isinstance(exc, Exception):
+                why = f"evaluation failed: {type(exc).__name__}: {exc}"
+            else:
+                why = "interrupted"
             st.abort_episode(store, episode_id=episode_id, reason=why)
         raise
     if outcome is None:
@@ -144,6 +156,44 @@ def rollout(
             notes="" if verdict == "failure" else reason,
         )
     return RolloutResult(seed, success, reason, steps, episode_id)
+
+
+def _begin(
+    store: st.Store | None,
+    env: StsEnv,
+    policy: Policy,
+    seed: int,
+    policy_id: int | None,
+    start: list[float] | None,
+    joints: list[float] | None,
+) -> int | None:
+    if store is None:
+        return None
+    return st.begin_episode(
+        store,
+        kind="rollout",
+        task=env.spec.name,
+        start_tool_pose=start,
+        start_joints=joints,
+        seed=int(seed),
+        policy_id=policy_id,
+        settings={
+            "observations": list(policy.spec.observations),
+            "mode_output": policy.spec.has_mode,
+            "profile": policy.metadata.get("profile"),
+        },
+    ).id
+
+
+def _twin_failed(
+    store: st.Store | None, episode_id: int | None, seed: int, steps: int, exc: Exception
+) -> RolloutResult:
+    """Abort the rollout for a failure of the twin; the steps recorded so far stay."""
+    reason = f"twin failure: {exc}"
+    log.error("seed %d: %s (after %d steps); episode aborted, going on", seed, reason, steps)
+    if store is not None and episode_id is not None:
+        st.abort_episode(store, episode_id=episode_id, reason=reason)
+    return RolloutResult(seed, False, reason, steps, episode_id, twin_failure=True)
 
 
 def _record(

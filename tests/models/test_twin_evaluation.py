@@ -117,3 +117,44 @@ def test_eval_job_reports_per_episode_and_can_be_cancelled(trained):
         bad = jobs.create_job(s, kind="evaluate", config={"model_id": model.id, "task": "Fly"})
         run_job(s, d, bad.id)
         assert "valid tasks: FlatHandleOpen" in jobs.get_job(s, job_id=bad.id).message
+
+
+def test_a_rollout_the_twin_fails_is_aborted_and_the_evaluation_goes_on(
+    trained, capsys, monkeypatch
+):
+    """The reported crash, injected: in the second rollout's second step the sensor model
+    hits OpenCV's negative-radius assertion (the drawing itself now skips such dots)."""
+    import json
+
+    import cv2
+
+    from sim.sts.deformation import DeformationModel
+
+    d, model = trained
+    solve = DeformationModel.solve
+    calls = []
+
+    def solve_and_break_once(self, data, wrench):
+        out = solve(self, data, wrench)
+        calls.append(1)
+        if len(calls) == 8:  # rollout 1: 5 frames; rollout 2: reset, step 1, step 2
+            cv2.circle(np.zeros((4, 4), np.uint8), (1, 1), -1, 255, -1)
+        return out
+
+    monkeypatch.setattr(DeformationModel, "solve", solve_and_break_once)
+    args = ["eval", str(model.id), "--task", "GlassKnobOpen", "--episodes", "3"]
+    assert main([*args, "--max-steps", "4", "--data", str(d), "--json"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["twin_failures"] == 1 and summary["policy_failures"] == 2
+    assert "1 twin failures" in out
+    with st.Store.open_in(d) as s:
+        eps = st.list_episodes(s, kind="rollout", order="oldest").items
+    assert [e.seed for e in eps] == [1000, 1001, 1002]
+    assert [e.status for e in eps] == ["complete", "aborted", "complete"]
+    broken = eps[1]
+    assert broken.abort_reason.startswith("twin failure: render_sts failed: error:")
+    assert "radius" in broken.abort_reason
+    assert broken.step_count == 1  # the step before the failure is kept
+    (row,) = [r for r in summary["rollouts"] if r["twin_failure"]]
+    assert row["seed"] == 1001 and row["episode_id"] == broken.id
