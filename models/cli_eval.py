@@ -8,8 +8,8 @@ summary as one JSON object on the last line.
 
 from __future__ import annotations
 
-import logging
 import json
+import logging
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 

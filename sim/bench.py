@@ -1,4 +1,9 @@
-"""``sts-studio bench sim``: how fast the twin runs and how well the scripted human teaches."""
+"""``sts-studio bench sim``: how fast the twin runs and how well the scripted human teaches.
+
+With ``--fuzz N`` it instead drives N fuzz episodes (:mod:`sim.fuzz`: random and
+adversarial actions on every task) and reports crashes per thousand episodes and the
+wall time; the exit status is 1 when anything crashed.
+"""
 
 from __future__ import annotations
 
@@ -19,10 +24,17 @@ class BenchSimConfig:
     )
     steps: int = field(default=20000, metadata={"help": "physics steps timed for the step rates"})
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
+    fuzz: int = field(
+        default=0, metadata={"help": "run this many fuzz episodes instead (0: the timings)"}
+    )
+    fuzz_steps: int = field(default=30, metadata={"help": "10 Hz steps per fuzz episode"})
+    fuzz_seed: int = field(default=0, metadata={"help": "seed of the first fuzz episode"})
 
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.steps < 100:
             raise ConfigError("--seeds must be >= 1 and --steps >= 100")
+        if self.fuzz < 0 or self.fuzz_steps < 1:
+            raise ConfigError("--fuzz must be >= 0 episodes and --fuzz-steps >= 1")
 
 
 def _step_rates(steps: int, rounds: int = 10) -> tuple[float, float]:
@@ -99,7 +111,38 @@ def _demo_success(seeds: int) -> dict[str, float]:
     }
 
 
+def run_fuzz(config: BenchSimConfig) -> int:
+    from sim.fuzz import STRATEGIES, fuzz
+
+    def progress(r) -> None:
+        if r.episodes % 50 == 0 and r.episodes < config.fuzz:
+            print(
+                f"fuzz: {r.episodes}/{config.fuzz} episodes, {len(r.crashes)} crashes, "
+                f"{r.wall_s:.0f} s",
+                flush=True,
+            )
+
+    result = fuzz(config.fuzz, config.fuzz_steps, config.fuzz_seed, progress=progress)
+    out = result.to_dict()
+    out["fuzz_steps"] = config.fuzz_steps
+    out["strategies"] = list(STRATEGIES)
+    print(f"{'fuzz_episodes':28s} {out['episodes']:>10}  ({config.fuzz_steps} steps at most each)")
+    print(f"{'steps':28s} {out['steps']:>10}")
+    print(f"{'crashes':28s} {out['crashes']:>10}")
+    print(f"{'crashes_per_1000_episodes':28s} {out['crashes_per_1000_episodes']:>10.1f}")
+    print(f"{'refused_actions':28s} {out['refused_actions']:>10}  (garbage actions, refused)")
+    print(f"{'saturated_sts_frames':28s} {out['saturated_sts_frames']:>10}")
+    print(f"{'wall_s':28s} {out['wall_s']:>10}")
+    for crash in out["first_crashes"]:
+        print(f"crash {crash['task']} seed {crash['seed']} {crash['strategy']}: {crash['error']}")
+    if config.json:
+        print(json.dumps(out))
+    return 1 if result.crashes else 0
+
+
 def run(config: BenchSimConfig) -> int:
+    if config.fuzz:
+        return run_fuzz(config)
     raw, controlled = _step_rates(config.steps)
     rtf = _realtime_factor()
     success = _demo_success(config.seeds)

@@ -7,6 +7,7 @@ COMMANDS = [
         name="bench sim",
         config="sim.bench:BenchSimConfig",
         run="sim.bench:run",
-        help="step rates, episode real-time factor and scripted demo success of the twin",
+        help="step rates, episode real-time factor and scripted demo success of the twin "
+        "(--fuzz N: crashes under random and adversarial actions)",
     ),
 ]

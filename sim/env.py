@@ -59,7 +59,12 @@ class StsEnv:
 
     @twin_call
     def step(self, action) -> tuple[dict, float, bool, bool, dict]:
-        a = np.asarray(action, float)
+        try:
+            a = np.asarray(action, float)
+        except (TypeError, ValueError):
+            raise ActionError(
+                f"action must be 6 or 7 numbers (6-DoF tool delta [+ mode]), got {action!r}"
+            ) from None
         if a.shape not in ((6,), (7,)):
             raise ActionError(
                 f"action must have 6 or 7 values (6-DoF tool delta [+ mode]), got shape {a.shape}"

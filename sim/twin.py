@@ -497,8 +497,9 @@ class Twin:
             from sim.sts import StsSimConfig, StsSimulator
 
             config = StsSimConfig(mode_latency_frames=self.config.sts_latency_frames)
-            self._sts = StsSimulator(self.model, self.renderer, config)
-            self._sts.reset(self._episode_seed)
+            sts = StsSimulator(self.model, self.renderer, config)
+            sts.reset(self._episode_seed)
+            self._sts = sts
         return self._sts
 
     @twin_call

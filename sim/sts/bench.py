@@ -180,7 +180,9 @@ def _table(result: dict) -> str:
         ("torque", ""),
     ):
         lines.append(f"{'r2.' + k:<16}{result['r2'][k]:>10.4f}  {target}")
-    lines.append(f"{'saturated':<16}{result['saturated_frames']:>10}  frames where the gel model hit a bound")
+    lines.append(
+        f"{'saturated':<16}{result['saturated_frames']:>10}  frames where the gel model hit a bound"
+    )
     lines.append("")
     lines.append(f"samples {result['samples']}, K e ranges {result['ranges']}")
     return "\n".join(lines)

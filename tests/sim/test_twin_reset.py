@@ -8,8 +8,8 @@ import pytest
 
 from sim.env import StsEnv
 from sim.tasks import TASKS
-from sim.twin import Twin
 from sim.transforms import quat_to_mat
+from sim.twin import Twin
 
 SEED = 5
 STEPS = 12

@@ -82,7 +82,9 @@ def test_no_force_on_any_footprint_brings_a_dot_to_the_camera(press, away_m):
             )
             deform = model.solve(rig.data, wrench)
             _bounded(sensor, deform)
-            img = sensor.drawer.tactile(deform.dots_px, deform.dots_radius_px, None, deform.indentation)
+            img = sensor.drawer.tactile(
+                deform.dots_px, deform.dots_radius_px, None, deform.indentation
+            )
             _valid_frame(img)
             if not np.isfinite(fn) or not np.isfinite(shear):
                 assert "force" in deform.saturated
