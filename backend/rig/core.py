@@ -88,6 +88,8 @@ class RigCore:
         self._box_suspended = False
         self._seq = 0
         self._last_state: RobotState | None = None
+        #: the exception of the backend step that faulted the rig (None: no such fault)
+        self.step_error: Exception | None = None
 
     # ------------------------------------------------------------ start
     def publish_initial(self) -> None:
@@ -144,7 +146,9 @@ class RigCore:
             return state
         except Exception as exc:
             log.exception("robot step failed")
-            self.set_fault(f"robot step failed: {exc}", "robot")
+            if self.fault is None:
+                self.step_error = exc
+            self.set_fault(f"robot step failed: {type(exc).__name__}: {exc}", "robot")
         try:
             state = self.backend.state(images=self.images)
             self._last_state = state
@@ -257,6 +261,7 @@ class RigCore:
         self._box_suspended = not self.limits.inside_box(np.asarray(state.tool_pos))
         log.info("rig fault cleared (was: %s)", self.fault["reason"])
         self.fault = None
+        self.step_error = None
         return True
 
     def refuse_while_recording(self, what: str) -> None:

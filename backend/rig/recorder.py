@@ -60,6 +60,7 @@ class Recorder:
         self.store = store
         self.period_s = period_s
         self.open: OpenEpisode | None = None
+        self.last_aborted: OpenEpisode | None = None  # the episode abort() ended last
 
     def _store(self) -> st.Store:
         if self.store is None:
@@ -138,6 +139,7 @@ class Recorder:
         if ep is None:
             return None
         self.open = None
+        self.last_aborted = ep
         try:
             out = st.abort_episode(self._store(), episode_id=ep.id, reason=reason)
         except st.StoreError:

@@ -2,7 +2,9 @@
 
 Each command opens the store under ``--data``, runs rig programs through
 :class:`backend.workflows.headless.HeadlessRig` and prints a readable summary (and, with
-``--json``, one JSON object as the last line).
+``--json``, one JSON object as the last line). An episode the twin fails is aborted with
+the error and kept (outcome ``aborted`` in the results, counted as ``twin_failures``);
+the command goes on with the next one.
 """
 
 from __future__ import annotations
@@ -59,16 +61,29 @@ class CollectConfig:
 
 
 def collect_demos(rig, task: str, seeds, skill_noise: float = 0.3) -> list:
-    """Teach one scripted raw demo per seed on the twin; returns the TeachResults."""
-    from backend.workflows.teach import ScriptedHand, teach_program
+    """Teach one scripted raw demo per seed on the twin; returns the TeachResults (outcome
+    ``aborted`` for a demo the twin failed)."""
+    from backend.workflows.headless import EpisodeFailed
+    from backend.workflows.teach import ScriptedHand, TeachResult, teach_program
     from sim.demonstrator import DemoConfig
+    from sim.errors import SimError
 
     results = []
     for seed in seeds:
-        rig.backend.reset_task(task, seed)
-        hand = ScriptedHand(rig.backend.twin, task, seed, DemoConfig(skill_noise=skill_noise))
-        results.append(rig.run(teach_program, task, seed=seed, hand=hand))
+        try:
+            rig.backend.reset_task(task, seed)
+            hand = ScriptedHand(rig.backend.twin, task, seed, DemoConfig(skill_noise=skill_noise))
+            results.append(rig.run(teach_program, task, seed=seed, hand=hand))
+        except EpisodeFailed as exc:
+            results.append(TeachResult(exc.episode_id, exc.steps, "aborted", exc.reason))
+        except SimError as exc:  # the reset before the program
+            results.append(TeachResult(None, 0, "aborted", f"the twin failed: {exc}"))
     return results
+
+
+def twin_failures(results) -> int:
+    """How many of the results (TeachResult, ReplayResult) the twin failed."""
+    return sum(r.outcome == "aborted" for r in results)
 
 
 def run_collect(cfg: CollectConfig) -> int:
@@ -99,12 +114,22 @@ def run_collect(cfg: CollectConfig) -> int:
         description=f"{len(ids)} scripted raw demos of {cfg.task}",
     )
     ok = sum(r.outcome == "success" for r in results)
+    failed = twin_failures(results)
     print(
         f"{cfg.task}: {ok}/{len(results)} scripted demos succeeded; dataset {ds.name!r} holds {len(ids)} episodes"
+        + (f"; {failed} failed in the twin (aborted, kept for review)" if failed else "")
     )
     if cfg.json:
         print(
-            json.dumps({"dataset": ds.name, "episodes": ids, "success": ok, "demos": len(results)})
+            json.dumps(
+                {
+                    "dataset": ds.name,
+                    "episodes": ids,
+                    "success": ok,
+                    "demos": len(results),
+                    "twin_failures": failed,
+                }
+            )
         )
     return 0
 
@@ -128,7 +153,7 @@ def run_calibrate(cfg: CalibrateConfig) -> int:
         store_calibration,
     )
     from backend.workflows.calibration import CalibrationRefused
-    from backend.workflows.headless import HeadlessRig
+    from backend.workflows.headless import EpisodeFailed, HeadlessRig
 
     store = st.Store.open_in(_data_dir(cfg.data))
     rig = HeadlessRig(store=store)
@@ -139,6 +164,9 @@ def run_calibrate(cfg: CalibrateConfig) -> int:
     except CalibrationRefused as exc:
         print(f"calibration refused: {exc}")
         return 2
+    except EpisodeFailed as exc:
+        print(f"calibration aborted, nothing stored as a calibration: {exc.reason}")
+        return 1
     finally:
         rig.close()
     cal_id = store_calibration(store, run, accept=cfg.accept)
@@ -171,7 +199,14 @@ def replay_dataset(rig, store, raw_ids, *, fm: bool, labels: str):
     step of the newest earlier replay of the same raw demo that switched."""
     from backend import store as st
     from backend.workflows.calibration import Calibration
-    from backend.workflows.replay import LabelSource, RawDemo, replay_program, switch_step_for
+    from backend.workflows.headless import EpisodeFailed
+    from backend.workflows.replay import (
+        LabelSource,
+        RawDemo,
+        ReplayResult,
+        replay_program,
+        switch_step_for,
+    )
 
     calibration, cal_id = None, None
     if fm:
@@ -190,14 +225,17 @@ def replay_dataset(rig, store, raw_ids, *, fm: bool, labels: str):
             if labels in ("first_contact", "copy")
             else None
         )
-        res = rig.run(
-            replay_program,
-            raw,
-            calibration=calibration,
-            calibration_id=cal_id,
-            labels=labels,
-            switch_at=switch,
-        )
+        try:
+            res = rig.run(
+                replay_program,
+                raw,
+                calibration=calibration,
+                calibration_id=cal_id,
+                labels=labels,
+                switch_at=switch,
+            )
+        except EpisodeFailed as exc:
+            res = ReplayResult(exc.episode_id, "aborted", exc.reason, None, np.zeros((0, 4)))
         out.append((rid, res))
     return out
 
@@ -235,8 +273,10 @@ def run_replay(cfg: ReplayConfig) -> int:
     ids = [r.episode_id for _, r in results if r.outcome == "success"]
     name = cfg.out or f"{cfg.dataset}-{'fm' if cfg.fm else 'nofm'}-{cfg.labels}"
     ok = len(ids)
+    failed = twin_failures([r for _, r in results])
     print(
         f"{ok}/{len(results)} replays succeeded ({'force matching' if cfg.fm else 'no force matching'}, labels {cfg.labels})"
+        + (f"; {failed} failed in the twin (aborted, kept for review)" if failed else "")
     )
     ds = None
     if ids:
@@ -251,6 +291,7 @@ def run_replay(cfg: ReplayConfig) -> int:
                     "dataset": None if ds is None else ds.name,
                     "success": ok,
                     "replays": len(results),
+                    "twin_failures": failed,
                     "episodes": [r.episode_id for _, r in results],
                 }
             )
