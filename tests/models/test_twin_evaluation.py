@@ -158,3 +158,22 @@ def test_a_rollout_the_twin_fails_is_aborted_and_the_evaluation_goes_on(
     assert broken.step_count == 1  # the step before the failure is kept
     (row,) = [r for r in summary["rollouts"] if r["twin_failure"]]
     assert row["seed"] == 1001 and row["episode_id"] == broken.id
+
+
+def test_a_barely_trained_policy_never_trips_the_twin_on_any_task(trained):
+    """A two-step policy's actions are as arbitrary as a policy's get: every task runs
+    its rollouts to the cut, none failing in the twin."""
+    from sim.env import StsEnv
+    from sim.tasks import TASKS
+
+    _d, model = trained
+    policy = Policy.from_checkpoint(model.checkpoint_path)
+    env = StsEnv("FlatHandleOpen")
+    try:
+        for task in TASKS:
+            task_env = StsEnv(task, twin=env.twin)
+            summary = evaluate(policy, task, [1009, 7], max_steps=6, env=task_env)
+            assert summary.twin_failures == 0, [r.reason for r in summary.rollouts]
+            assert [r.steps for r in summary.rollouts] == [6, 6]
+    finally:
+        env.close()
