@@ -12,6 +12,7 @@ import pytest
 
 from backend.sts.processor import StsProcessor
 from sim.env import StsEnv
+from sim.sts.deformation import KNEE, bounded_winkler_depth, foundation_load, winkler_depth
 from sim.sts.forces import PadWrench
 from sim.transforms import quat_to_mat
 
@@ -103,3 +104,27 @@ def test_drawing_skips_dots_it_cannot_draw(press):
     cov = drawer.coverage(dots, radii)
     assert cov[50, 50] == pytest.approx(1.0)
     assert np.array_equal(cov, drawer.coverage(dots[:1], radii[:1]))  # only the drawable one
+
+
+def test_the_gel_balances_any_force_below_its_thickness_and_stiffens_as_it_bottoms_out():
+    rng = np.random.default_rng(0)
+    modulus, area, thickness = 1.2e7, 1e-6, 0.006
+    for cells in (1, 3, 300):  # a point, an edge, a broad contact
+        gap = rng.uniform(-0.002, 0.004, cells)
+        depths, forces = [], np.geomspace(1e-2, 1e6, 40)
+        for force in forces:
+            d, saturated = bounded_winkler_depth(gap, force, modulus, area, thickness)
+            w = np.maximum(d - gap, 0.0)
+            assert w.max() < thickness
+            carried = modulus * area * foundation_load(w, thickness).sum()
+            assert carried == pytest.approx(force, rel=1e-6)
+            linear = winkler_depth(gap, force, modulus, area)
+            assert saturated == (linear - gap.min() > KNEE * thickness)
+            if not saturated:
+                assert d == linear  # the linear gel is untouched below the knee
+            depths.append(d)
+        # deeper with more force, ever stiffer near the bottom: equal force ratios buy
+        # less and less depth
+        steps = np.diff(depths)
+        assert np.all(steps >= 0)
+        assert steps[-1] < 1e-3 * steps[np.argmax(steps)]
