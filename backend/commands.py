@@ -12,6 +12,12 @@ COMMANDS = [
         help="time recording a step and reading an episode in the SQLite store",
     ),
     Command(
+        name="bench codecs",
+        config="backend.store.codecbench:BenchCodecsConfig",
+        run="backend.store.codecbench:run",
+        help="size, speed and F~ error of frame codecs on recorded twin episodes",
+    ),
+    Command(
         name="collect",
         config="backend.workflows.cli:CollectConfig",
         run="backend.workflows.cli:run_collect",

@@ -3,9 +3,14 @@
 record_ms_per_step: one 10 Hz step (signals, a 212 x 120 wrist frame as
 JPEG and a 212 x 120 STS frame as PNG): encode + insert + commit, mean over
 an episode. read_episode_ms: read every step of an episode with all frames
-decoded (median of repeats). Targets (2-core machine): record <= 5 ms,
-read <= 100 ms. The database is a scratch file under the data folder,
-removed afterwards unless --keep.
+decoded (median of repeats). bytes_per_step: the episode's frames and signals
+on disk (the database file's growth while it was recorded) per step, and
+episode_bytes the same for a 120-step episode. Targets (2-core machine, DESIGN.md
+section 7 and issue 16): record <= 5 ms, read <= 30 ms, a 120-step episode with
+both cameras <= 0.5 MB. The STS frames are twin-like (sensor noise 1.5 grey levels,
+then a 0.6 px blur, as the twin draws them) unless --sts-noise says otherwise: a
+noise-free frame compresses 5x better and would flatter the store. The database is
+a scratch file under the data folder, removed afterwards unless --keep.
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ from studio.configs import ConfigError
 
 log = logging.getLogger(__name__)
 
-TARGETS = {"record_ms_per_step": 5.0, "read_episode_ms": 100.0}
+TARGETS = {"record_ms_per_step": 5.0, "read_episode_ms": 30.0, "episode_bytes": 500_000}
+EPISODE_STEPS = 120
 
 
 @dataclass
@@ -40,7 +46,7 @@ class BenchStoreConfig:
         default=0.2, metadata={"help": "store a PNG uncompressed if deflate saves less (0: never)"}
     )
     sts_noise: float = field(
-        default=0.0, metadata={"help": "sensor noise std added to STS frames (grey levels)"}
+        default=1.5, metadata={"help": "sensor noise std added to STS frames (grey levels)"}
     )
     data: Path | None = field(
         default=None, metadata={"help": "data folder (default: $STS_STUDIO_DATA)"}
@@ -107,7 +113,11 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
             return ep.id, times
 
         episode(min(5, config.steps))  # warm-up: caches, first-use costs
+        store.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        before = _pages_used(store)
         episode_id, record_ms = episode(config.steps)
+        store.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        bytes_per_step = (_pages_used(store) - before) / config.steps
         reads, signal_reads, frame_reads = [], [], []
         for _ in range(config.repeats):
             t0 = time.perf_counter()
@@ -133,9 +143,19 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
         "read_signals_ms": round(statistics.median(signal_reads), 3),
         "get_frame_ms": round(statistics.median(frame_reads), 3),
         **{f"{cam}_frame_bytes": int(size) for cam, size in sizes},
+        "bytes_per_step": int(bytes_per_step),
+        "episode_bytes": int(bytes_per_step * EPISODE_STEPS),
         "steps": config.steps,
         "db_bytes": sum(p.stat().st_size for p in folder.iterdir() if p.is_file()),
     }
+
+
+def _pages_used(store: Any) -> int:
+    """Bytes of the database's pages in use (the file less its free pages)."""
+    count = store.db.execute("PRAGMA page_count").fetchone()[0]
+    free = store.db.execute("PRAGMA freelist_count").fetchone()[0]
+    size = store.db.execute("PRAGMA page_size").fetchone()[0]
+    return int((count - free) * size)
 
 
 def run(config: BenchStoreConfig) -> int:

@@ -46,7 +46,9 @@ def wrist_frame(i: int) -> np.ndarray:
 def sts_frame(i: int, *, noise: float = 0.0, seed: int = 0) -> np.ndarray:
     """A tactile-mode STS frame: lit membrane, LED vignette, dots pushed by a contact.
 
-    noise: std of added Gaussian sensor noise in grey levels (0: noise-free).
+    noise: std of added Gaussian sensor noise in grey levels (0: noise-free; the
+    twin's sensor adds 1.5 before its 0.6 px blur, which is what makes its frames
+    compress so little).
     """
     y, x = np.mgrid[0:H, 0:W].astype(np.float32)
     r2 = ((x - W / 2) / (W / 2)) ** 2 + ((y - H / 2) / (H / 2)) ** 2
@@ -65,8 +67,7 @@ def sts_frame(i: int, *, noise: float = 0.0, seed: int = 0) -> np.ndarray:
             py += 0.08 * depth * dy * falloff
             center = (int(px * scale), int(py * scale))
             cv2.circle(img, center, int(2.8 * scale), (170, 255, 235), -1, cv2.LINE_AA, shift_bits)
-    img = cv2.GaussianBlur(img, (3, 3), 0.6)
-    if noise > 0:
+    if noise > 0:  # noise, then the lens blur, as the twin's sensor draws its frames
         rng = np.random.default_rng(seed + i)
         img = np.clip(img + rng.normal(0, noise, img.shape), 0, 255).astype(np.uint8)
-    return img
+    return cv2.GaussianBlur(img, (3, 3), 0.6)

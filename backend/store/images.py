@@ -76,14 +76,16 @@ def encode(
 
 
 def _png(pixels: np.ndarray, level: int) -> bytes:
-    # No PNG row filters: on rig frames they shrink files by only 2-12 % but
-    # cost ~20 % of the decode time, and reads of whole episodes are the slow
-    # path (see ``sts-studio bench store``).
+    # The SUB row filter (each byte minus its left neighbour's): on the twin's noisy
+    # STS frames deflate then saves 32 % (51 KB a frame) instead of 20 % without a
+    # filter (60 KB) or 0 % stored (75 KB); PAETH/AVG save 35 % but decode ~1.5-2x
+    # slower than SUB. Measured with ``sts-studio bench codecs`` and the store bench;
+    # lossy codecs all move the STS pipeline's F~ by more than 1 % (see that bench).
     params = [
         cv2.IMWRITE_PNG_COMPRESSION,
         level,
         cv2.IMWRITE_PNG_FILTER,
-        cv2.IMWRITE_PNG_FILTER_NONE,
+        cv2.IMWRITE_PNG_FILTER_SUB if level > 0 else cv2.IMWRITE_PNG_FILTER_NONE,
     ]
     ok, buf = cv2.imencode(".png", pixels, params)
     if not ok:  # pragma: no cover - OpenCV refuses only broken input

@@ -12,6 +12,9 @@ inline blobs leave 0.5-4 kB of each image on the steps table's own pages.
 
 from __future__ import annotations
 
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -67,6 +70,8 @@ def get_steps(
                 (episode_id, start, end, *cameras),
             ):
                 frames.setdefault(idx, {})[camera] = (channels, data)
+    if not encoded:
+        _decode_all(frames)
     out = []
     for r in rows:
         step_frames = frames.get(r[0], {})
@@ -74,7 +79,7 @@ def get_steps(
         if encoded:
             decoded = {cam: bytes(data) for cam, (_ch, data) in step_frames.items()}
         else:
-            decoded = {cam: decode(data, ch) for cam, (ch, data) in step_frames.items()}
+            decoded = dict(step_frames)
         out.append(
             Step(
                 episode_id=episode_id,
@@ -93,6 +98,35 @@ def get_steps(
             )
         )
     return out
+
+
+_PARALLEL_FROM = 16  # frames; fewer decode faster than a hand-over to the pool
+
+
+@functools.cache
+def _decoder_pool() -> ThreadPoolExecutor:
+    """Threads that decode an episode's frames side by side (OpenCV releases the GIL
+    while it decodes): reading an episode or building a dataset scales with the cores."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    # a job process keeps to the threads the job runner gave it (backend.jobs.resources)
+    allowed = int(os.environ.get("STS_STUDIO_JOB_THREADS", "0") or 0) or cores
+    return ThreadPoolExecutor(
+        max_workers=max(1, min(4, cores, allowed)), thread_name_prefix="frames"
+    )
+
+
+def _decode_all(frames: dict[int, dict[str, Any]]) -> None:
+    """Replace each (channels, bytes) in ``frames`` by its decoded array, in place."""
+    items = [(d, cam, ch, data) for d in frames.values() for cam, (ch, data) in d.items()]
+    if len(items) < _PARALLEL_FROM:
+        arrays = [decode(data, ch) for _d, _cam, ch, data in items]
+    else:
+        arrays = list(_decoder_pool().map(lambda it: decode(it[3], it[2]), items))
+    for (d, cam, _ch, _data), arr in zip(items, arrays, strict=True):
+        d[cam] = arr
 
 
 def get_frame(store: Store, *, episode_id: int, index: int, camera: str) -> Frame:
