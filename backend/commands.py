@@ -42,6 +42,12 @@ COMMANDS = [
         help="replay success and force error with and without force matching, per task",
     ),
     Command(
+        name="bench idle",
+        config="backend.rig.idlebench:BenchIdleConfig",
+        run="backend.rig.idlebench:run",
+        help="CPU share of an idle studio (nobody watching, nothing recording)",
+    ),
+    Command(
         name="bench rig",
         config="backend.rig.bench:BenchRigConfig",
         run="backend.rig.bench:run",

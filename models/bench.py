@@ -42,6 +42,13 @@ class BenchTrainConfig:
     inference_calls: int = field(default=20, metadata={"help": "timed Policy.act calls"})
     threads: int | None = field(default=None, metadata={"help": "torch threads (default: torch's)"})
     device: str = field(default="cpu", metadata={"help": "cpu, cuda or auto"})
+    beside_studio: bool = field(
+        default=False,
+        metadata={
+            "help": "time the first profile in job processes, quiet and beside a running "
+            "studio with one browser watching (see models.bench_beside)"
+        },
+    )
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
@@ -90,6 +97,14 @@ def bench_profile(
 
 
 def run(config: BenchTrainConfig) -> int:
+    if config.beside_studio:
+        from models.bench_beside import measure_beside, print_beside
+
+        result = measure_beside(config.profiles[0], config.steps)
+        print_beside(result)
+        if config.json:
+            print(json.dumps(result))
+        return 0
     if config.threads:
         torch.set_num_threads(config.threads)
     episodes = make_episodes(n_episodes=4, steps=30, width=212, height=120, seed=0)

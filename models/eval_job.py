@@ -31,6 +31,7 @@ from backend.jobs.harness import (
 )
 from backend.store import jobs as store_jobs
 from backend.store import models as store_models
+from models.devices import configure_threads
 from models.errors import EvaluationCancelled, ModelsError
 from models.evaluate import RolloutResult, evaluate
 from models.policy import Policy
@@ -160,6 +161,7 @@ def _failure(r: RolloutResult) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    configure_threads()  # before torch's pools start: the counts the runner chose
     return job_main(argv, "python -m models.eval_job", _evaluate, "loading policy")
 
 

@@ -33,6 +33,7 @@ from backend.jobs.harness import (
     run_store_job,
 )
 from backend.store import jobs as store_jobs
+from models.devices import configure_threads
 from models.errors import ModelsError, TrainingCancelled
 from models.request import RequestError, TrainRequest
 from models.run_training import train_from_store
@@ -126,6 +127,7 @@ def _train(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    configure_threads()  # before torch's pools start: the counts the runner chose
     return job_main(argv, "python -m models.train_job", _train, "loading dataset")
 
 

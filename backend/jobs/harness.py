@@ -24,6 +24,7 @@ from typing import Any
 
 from backend import store as st
 from backend.datadir import default_data_dir
+from backend.jobs.resources import apply_in_job
 from backend.store import jobs as store_jobs
 
 log = logging.getLogger("backend.jobs")
@@ -123,6 +124,8 @@ def job_main(argv: Sequence[str] | None, prog: str, work: Work, first_message: s
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
         stream=sys.stderr,
     )
+    applied = apply_in_job()
+    log.info("job threads %s, nice %d", applied["threads"] or "default", applied["nice"])
     data_dir = args.data or default_data_dir()
     try:
         store = st.Store.open_in(data_dir)

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from backend import store as st
+from backend.jobs.resources import job_environment, job_threads
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +59,8 @@ def launch(
     logs = data / "jobs"
     logs.mkdir(parents=True, exist_ok=True)
     log_path = logs / f"job-{job.id}.log"
-    env = dict(os.environ)
+    # fewer threads than cores and a lower priority: the studio beside it keeps its tick
+    env = job_environment(os.environ, threads=job_threads())
     env.setdefault("MUJOCO_GL", "egl")
     env["STS_STUDIO_JOB_STDERR_IS_LOG"] = "1"  # its stderr already goes to the log file
     with open(log_path, "ab") as out:

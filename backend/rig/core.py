@@ -104,6 +104,7 @@ class RigCore:
             if ev.kind in ("released", "expired"):
                 self.stop_motion(f"control lease of {ev.client_id!r} {ev.kind}")
         self._advance_program()
+        self._gate_images()
         state = self._step_backend()
         faulted = self.fault is not None
         if state.extra.get("fault") and self.fault is None:
@@ -138,6 +139,18 @@ class RigCore:
             except Exception:
                 log.exception("rig step hook %r failed", hook)
         return snap
+
+    def _gate_images(self) -> None:
+        """Render (or read) the cameras only while they are watched, recorded or used by a
+        program: an idle studio costs a few per cent of a core instead of two renders and
+        an STS frame processed every period. Back on, the STS tracker restarts from its
+        reference (the dots moved while nobody looked)."""
+        wanted = self.images and (
+            self.recorder.open is not None or self.program is not None or self.hub.images_wanted()
+        )
+        if wanted and not self.backend.images_wanted:
+            self.tactile.resume()
+        self.backend.images_wanted = wanted
 
     def _step_backend(self) -> RobotState:
         try:

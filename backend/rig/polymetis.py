@@ -192,7 +192,7 @@ class PolymetisRobot(RobotBackend):
         return cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.config.image_size)
 
     def step(self) -> RobotState:
-        return self.state(images=True)
+        return self.state(images=self.images_wanted)
 
     def state(self, images: bool = False) -> RobotState:
         rs = self._r().get_robot_state()

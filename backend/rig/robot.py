@@ -57,6 +57,9 @@ class RobotBackend(ABC):
     #: "twin" or "hardware"; workflows use it to decide e.g. automatic success.
     kind: Literal["twin", "hardware"] = "hardware"
     control_hz: float = 10.0
+    #: set by the rig before each :meth:`step`: False while nobody watches or records a
+    #: camera and no program runs, so :meth:`step` may skip rendering or reading them.
+    images_wanted: bool = True
 
     @abstractmethod
     def connect(self) -> None: ...

@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import logging
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -154,6 +155,8 @@ class SnapshotHub:
         self._latest: Snapshot | None = None
         self._subscribers: dict[int, Subscriber] = {}
         self._next_id = 0
+        self._watchers: list[Callable[[], bool]] = []
+        self._images_until = 0.0
 
     @property
     def latest(self) -> Snapshot | None:
@@ -198,3 +201,23 @@ class SnapshotHub:
     def subscriber_count(self) -> int:
         with self._cond:
             return len(self._subscribers)
+
+    # ------------------------------------------------------------ is anyone looking?
+    def add_watcher(self, watching: Callable[[], bool]) -> None:
+        """Register ``watching()``, True while a viewer (e.g. a UI tab) shows the cameras."""
+        with self._cond:
+            self._watchers.append(watching)
+
+    def request_images(self, hold_s: float = 2.0) -> None:
+        """A client asked for images (an HTTP poll): keep rendering for ``hold_s``."""
+        with self._cond:
+            self._images_until = max(self._images_until, time.monotonic() + hold_s)
+
+    def images_wanted(self) -> bool:
+        """True when someone may look at the cameras: a stream subscriber, a registered
+        watcher, or an image request within its hold time (rig thread, every period)."""
+        with self._cond:
+            if self._subscribers or time.monotonic() < self._images_until:
+                return True
+            watchers = list(self._watchers)
+        return any(w() for w in watchers)

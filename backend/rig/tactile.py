@@ -43,6 +43,11 @@ class TactileChannel:
         """Forget the reference (after a reset of the scene or a switch to tactile)."""
         self.processor.reset()
 
+    def resume(self) -> None:
+        """Frames come again after a pause: keep the reference, restart the tracking
+        from it (a held marker would otherwise jump to whatever dot is near it now)."""
+        self.processor.reset(self.processor.reference_markers)
+
     def hold_reference(self) -> bool:
         """Keep the current reference across switches to tactile (until released), so a
         switch made while the finger already touches something reads against the

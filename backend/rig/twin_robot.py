@@ -71,7 +71,7 @@ class TwinRobot(RobotBackend):
 
     def step(self) -> RobotState:
         self._tw().step_control()
-        return self.state(images=self.render)
+        return self.state(images=self.render and self.images_wanted)
 
     def state(self, images: bool = False) -> RobotState:
         tw = self._tw()

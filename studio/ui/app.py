@@ -66,6 +66,8 @@ class UiApp:
         self.hand: Any = None  # the hand-target transform controls
         #: where the answers of queued rig commands are handled (never in the rig thread)
         self.executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="ui-answers")
+        if self.rig is not None:  # an open tab watches the cameras: the rig renders for it
+            self.rig.hub.add_watcher(lambda: bool(self.sessions))
 
     # ------------------------------------------------------------ lifecycle
     def start(self) -> UiApp:

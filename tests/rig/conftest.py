@@ -42,6 +42,8 @@ def twin_rig() -> Iterator[Rig]:
     """The MuJoCo twin, rendering, at 4x real time; shared by a module's tests (no store)."""
     from backend.rig.twin_robot import TwinRobot
 
-    rig = Rig(lambda: TwinRobot(render=True), RigConfig(speed=4.0, lease_ttl_s=5.0)).start()
+    rig = Rig(lambda: TwinRobot(render=True), RigConfig(speed=4.0, lease_ttl_s=5.0))
+    rig.hub.add_watcher(lambda: True)  # a viewer watches: the rig renders every period
+    rig.start()
     yield rig
     rig.stop()

@@ -55,9 +55,22 @@ def get_state(
 ) -> dict[str, Any]:
     """The latest snapshot (10 Hz). For a live feed use the WebSocket ``/rig/stream``."""
     snap = rig.latest
+    if images != "none":
+        snap = _with_images(rig, snap)
     if fresh:
         snap = rig.hub.wait_newer(snap.seq, timeout=5.0) or snap
     return snap.to_json(images)
+
+
+def _with_images(rig: Any, snap: Any) -> Any:
+    """Ask the rig to render (it renders only while someone looks) and, if the latest
+    snapshot has no images because nobody did, wait for the next one (one period)."""
+    rig.hub.request_images()
+    for _ in range(3):  # the period in flight may have started before the request
+        if snap.images:
+            break
+        snap = rig.hub.wait_newer(snap.seq, timeout=1.0) or snap
+    return snap
 
 
 @router.get(
@@ -71,7 +84,7 @@ def get_image(
     format: Literal["jpeg", "png"] = "jpeg",
 ) -> Response:
     """The latest image of a camera (``wrist`` or ``sts``)."""
-    snap = rig.latest
+    snap = _with_images(rig, rig.latest)
     if camera not in snap.images:
         raise HTTPException(404, f"no {camera} image: the rig publishes {sorted(snap.images)}")
     return Response(snap.encoded_image(camera, format), media_type=MEDIA_TYPES[format])

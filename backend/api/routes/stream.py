@@ -51,6 +51,9 @@ async def stream(
         if latest is not None:
             _put_latest(q, latest)
         last = 0.0
+        # the rig renders only while someone looks: the snapshots of the first periods
+        # after subscribing may still be image-less; skip those (never more than 3)
+        skip_imageless = 3 if images != "none" else 0
         while not receiver.done():
             getter = asyncio.ensure_future(q.get())
             done, _ = await asyncio.wait({getter, receiver}, return_when=asyncio.FIRST_COMPLETED)
@@ -58,6 +61,10 @@ async def stream(
                 getter.cancel()
                 break
             snap = getter.result()
+            if skip_imageless and not snap.images:
+                skip_imageless -= 1
+                continue
+            skip_imageless = 0
             wait = last + min_gap - time.monotonic()
             if wait > 0:
                 await asyncio.sleep(wait)
