@@ -22,19 +22,18 @@ import contextlib
 import json
 import logging
 import os
-import socket
 import statistics
 import subprocess
 import sys
 import tempfile
 import threading
-import time
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from backend.jobs.resources import job_environment, job_threads
+from backend.rig.idlebench import running_studio
 from studio.configs import ConfigError
 
 log = logging.getLogger(__name__)
@@ -43,12 +42,6 @@ CHROMIUM = "/usr/bin/chromium"
 ORDER = ("quiet", "beside", "beside", "quiet")
 TARGET_RATIO = 0.7
 TARGET_TICK_MS = 50.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def run_block(profile: str, steps: int) -> dict[str, Any]:
@@ -65,45 +58,6 @@ def run_block(profile: str, steps: int) -> dict[str, Any]:
     if out.returncode != 0:
         raise RuntimeError(f"training block failed ({out.returncode}): {out.stderr[-2000:]}")
     return dict(json.loads(out.stdout.strip().splitlines()[-1]))
-
-
-@contextlib.contextmanager
-def running_studio(folder: Path) -> Iterator[str]:
-    """``sts-studio serve`` on free loopback ports, data in ``folder``; yields the API URL."""
-    api, ui = _free_port(), _free_port()
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-    log_file = open(folder / "serve.log", "wb")  # noqa: SIM115 - closed below
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "studio.cli", "serve", "--data", str(folder / "data")]
-        + ["--port", str(api), "--ui-port", str(ui)],
-        stdout=log_file,
-        stderr=subprocess.STDOUT,
-        env=env,
-        start_new_session=True,
-    )
-    url = f"http://127.0.0.1:{api}"
-    try:
-        deadline = time.monotonic() + 180
-        while True:
-            if proc.poll() is not None:
-                raise RuntimeError(
-                    f"sts-studio serve exited with {proc.returncode}; see {log_file.name}"
-                )
-            with contextlib.suppress(OSError):
-                urllib.request.urlopen(f"{url}/rig/state", timeout=2).read()
-                break
-            if time.monotonic() > deadline:
-                raise RuntimeError("sts-studio serve did not answer within 180 s")
-            time.sleep(0.5)
-        yield f"{url}|http://127.0.0.1:{ui}"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        log_file.close()
 
 
 @contextlib.contextmanager
@@ -170,8 +124,7 @@ def measure_beside(profile: str, steps: int) -> dict[str, Any]:
                 )
                 i += 1
                 continue
-            with running_studio(Path(tmp)) as urls:
-                api, ui = urls.split("|")
+            with running_studio(Path(tmp)) as (_pid, api, ui):
                 with watching_browser(ui), TickSampler(api) as sampler:
                     while i < len(ORDER) and ORDER[i] == "beside":
                         blocks.append(

@@ -10,6 +10,7 @@ cameras. Target (issue 16): under 5 % of a core.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -18,6 +19,7 @@ import sys
 import tempfile
 import time
 import urllib.request
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,8 +56,10 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def measure(cfg: BenchIdleConfig) -> dict[str, float]:
-    folder = Path(tempfile.mkdtemp(prefix="bench-idle-"))
+@contextlib.contextmanager
+def running_studio(folder: Path) -> Iterator[tuple[int, str, str]]:
+    """``sts-studio serve`` on the twin on free loopback ports, data under ``folder``;
+    yields (its pid, the API URL, the UI URL) once the API answers, stops it after."""
     api, ui = _free_port(), _free_port()
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     with open(folder / "serve.log", "wb") as log_file:
@@ -67,23 +71,21 @@ def measure(cfg: BenchIdleConfig) -> dict[str, float]:
             env=env,
             start_new_session=True,
         )
+        url = f"http://127.0.0.1:{api}"
         try:
             deadline = time.monotonic() + 180
             while True:
                 if proc.poll() is not None:
-                    raise RuntimeError(f"sts-studio serve exited with {proc.returncode}")
-                try:
-                    urllib.request.urlopen(f"http://127.0.0.1:{api}/health", timeout=2).read()
+                    raise RuntimeError(
+                        f"sts-studio serve exited with {proc.returncode}; see {log_file.name}"
+                    )
+                with contextlib.suppress(OSError):
+                    urllib.request.urlopen(f"{url}/health", timeout=2).read()
                     break
-                except OSError:
-                    if time.monotonic() > deadline:
-                        raise RuntimeError("sts-studio serve did not answer within 180 s") from None
-                    time.sleep(0.5)
-            time.sleep(cfg.warmup_s)
-            c0, t0 = cpu_seconds(proc.pid), time.monotonic()
-            load0 = os.getloadavg()[0]
-            time.sleep(cfg.seconds)
-            c1, t1 = cpu_seconds(proc.pid), time.monotonic()
+                if time.monotonic() > deadline:
+                    raise RuntimeError("sts-studio serve did not answer within 180 s")
+                time.sleep(0.5)
+            yield proc.pid, url, f"http://127.0.0.1:{ui}"
         finally:
             proc.terminate()
             try:
@@ -91,7 +93,19 @@ def measure(cfg: BenchIdleConfig) -> dict[str, float]:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-    shutil.rmtree(folder, ignore_errors=True)
+
+
+def measure(cfg: BenchIdleConfig) -> dict[str, float]:
+    folder = Path(tempfile.mkdtemp(prefix="bench-idle-"))
+    try:
+        with running_studio(folder) as (pid, _api, _ui):
+            time.sleep(cfg.warmup_s)
+            c0, t0 = cpu_seconds(pid), time.monotonic()
+            load0 = os.getloadavg()[0]
+            time.sleep(cfg.seconds)
+            c1, t1 = cpu_seconds(pid), time.monotonic()
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
     return {
         "cpu_percent_of_a_core": 100.0 * (c1 - c0) / (t1 - t0),
         "seconds": t1 - t0,

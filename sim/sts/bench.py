@@ -161,6 +161,12 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         },
         "frames": {k: len(v) for k, v in runner.times.items()},
         "saturated_frames": runner.saturated,
+        # GL renders of the sensor camera done / skipped because nothing had moved
+        "scene_renders": sensor.view.renders if sensor.view is not None else 0,
+        "scene_reused": sensor.view.reused if sensor.view is not None else 0,
+        "scene_render_ms": float(np.median(sensor.view.render_ms))
+        if sensor.view is not None and sensor.view.render_ms
+        else float("nan"),
         "object": cfg.obj,
         "wall_s": time.perf_counter() - t_start,
     }
@@ -172,7 +178,12 @@ def _table(result: dict) -> str:
     lines.append(f"{'visual_ms':<16}{result['visual_ms']:>10.2f}")
     lines.append(f"{'tactile_ms':<16}{result['tactile_ms']:>10.2f}")
     lines.append(f"{'processing_ms':<16}{result['processing_ms']:>10.2f}")
-    lines.append(f"{'total_ms':<16}{result['total_ms']:>10.2f}  <= 10")
+    lines.append(f"{'total_ms':<16}{result['total_ms']:>10.2f}  <= 5")
+    lines.append(
+        f"{'scene_render_ms':<16}{result['scene_render_ms']:>10.2f}  one GL render of the "
+        f"sensor camera; {result['scene_renders']} done, {result['scene_reused']} skipped "
+        "(nothing had moved)"
+    )
     for k, target in (
         ("normal", ">= 0.97"),
         ("shear_x", ">= 0.97"),

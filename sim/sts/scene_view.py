@@ -9,7 +9,9 @@ is the model's ``visual/quality/offsamples`` (the twin's scene sets 0).
 
 from __future__ import annotations
 
+import collections
 import logging
+import time
 
 import mujoco
 import numpy as np
@@ -18,6 +20,12 @@ from sim.sts.geometry import SensorGeometry
 
 log = logging.getLogger(__name__)
 
+#: a body that moved less than this (m; and rotation-matrix entries, ~rad) since the last
+#: render is still: 20 um is under a tenth of a pixel anywhere the sensor camera looks
+STILL = 2e-5
+#: the same for a scene seen faintly (the tactile frame shows it at a few per cent,
+#: blurred): 0.3 mm / 0.3 mrad moves it by about a pixel at the membrane's distance
+FAINT_STILL = 3e-4
 _OFF_FLAGS = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
     mujoco.mjtRndFlag.mjRND_REFLECTION,
@@ -53,9 +61,51 @@ class SceneView:
                 self.option.geomgroup[g] = 0
         self.option.sitegroup[:] = 0
         self.buffer = np.zeros((renderer.height, renderer.width, 3), np.uint8)
+        self._pose: np.ndarray | None = None  # geom poses and looks of the buffer's frame
+        #: GL renders done and skipped (nothing moved) since construction
+        self.renders = 0
+        self.reused = 0
+        #: wall time of the latest GL renders (ms), for the sensor bench
+        self.render_ms: collections.deque[float] = collections.deque(maxlen=1000)
 
-    def render(self, data: mujoco.MjData) -> np.ndarray:
-        """(H, W, 3) uint8 RGB from the sensor camera (the buffer is reused per call)."""
+    def render(self, data: mujoco.MjData, still: float = STILL) -> np.ndarray:
+        """(H, W, 3) uint8 RGB from the sensor camera (the buffer is reused per call).
+
+        Renders only what changed: when no geom of the scene (the camera's body's
+        included) moved, resized or changed colour by more than ``still`` (m, and rotation-matrix entries; default
+        :data:`STILL`) since the frame in the buffer, that frame is returned as it is;
+        the GL render is most of an STS frame's cost in software GL and a finger holding
+        still sees the same scene. The tactile frame, where the scene shows only faintly
+        through the lit membrane, passes a coarser ``still`` (:data:`FAINT_STILL`).
+        """
+        m = self.model
+        pose = np.concatenate(
+            (
+                data.geom_xpos.ravel(),
+                data.geom_xmat.ravel(),
+                m.geom_rgba.ravel(),
+                m.geom_size.ravel(),
+            )
+        )
+        if (
+            self._pose is not None
+            and self._pose.shape == pose.shape
+            and float(np.abs(pose - self._pose).max()) <= still
+        ):
+            self.reused += 1
+            return self.buffer
+        t0 = time.perf_counter()
+        self._render(data)
+        self.render_ms.append((time.perf_counter() - t0) * 1e3)
+        self._pose = pose
+        self.renders += 1
+        return self.buffer
+
+    def invalidate(self) -> None:
+        """Render afresh next time (e.g. after a change to the model's looks)."""
+        self._pose = None
+
+    def _render(self, data: mujoco.MjData) -> None:
         r = self.renderer
         scene = r.scene
         saved = [scene.flags[f] for f in _OFF_FLAGS]
@@ -70,4 +120,3 @@ class SceneView:
         finally:
             for f, v in zip(_OFF_FLAGS, saved, strict=True):
                 scene.flags[f] = v
-        return self.buffer

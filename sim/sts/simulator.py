@@ -24,7 +24,7 @@ from sim.sts.deformation import Deformation, DeformationModel
 from sim.sts.drawing import FrameDrawer
 from sim.sts.forces import PadSprings, PadWrench, contact_wrench
 from sim.sts.geometry import SensorGeometry
-from sim.sts.scene_view import SceneView
+from sim.sts.scene_view import FAINT_STILL, SceneView
 from studio.configs import ConfigError
 
 
@@ -113,7 +113,8 @@ class StsSimulator:
         c = self.config
         if shown == "tactile":
             use_scene = self.view is not None and c.tactile_scene_alpha > 0
-            scene = self.view.render(data) if use_scene else None  # type: ignore[union-attr]
+            faint = FAINT_STILL  # the scene shows at a few per cent: re-render when it moved
+            scene = self.view.render(data, faint) if use_scene else None  # type: ignore[union-attr]
             img = self.drawer.tactile(
                 deform.dots_px, deform.dots_radius_px, scene, deform.indentation
             )
