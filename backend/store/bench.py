@@ -15,12 +15,14 @@ a scratch file under the data folder, removed afterwards unless --keep.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
 import shutil
 import statistics
 import time
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -158,18 +160,26 @@ def _pages_used(store: Any) -> int:
     return int((count - free) * size)
 
 
-def run(config: BenchStoreConfig) -> int:
+@contextlib.contextmanager
+def scratch_folder(data: Path | None, name: str, *, keep: bool = False) -> Iterator[Path]:
+    """An empty ``<data>/bench/<name>-<pid>`` folder (data: the data folder, default
+    ``$STS_STUDIO_DATA``), removed afterwards unless ``keep``."""
     from backend.datadir import default_data_dir
 
-    data = config.data if config.data is not None else default_data_dir()
-    folder = data / "bench" / f"store-{os.getpid()}"
+    base = data if data is not None else default_data_dir()
+    folder = base / "bench" / f"{name}-{os.getpid()}"
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir(parents=True)
     try:
-        figures = measure(config, folder)
+        yield folder
     finally:
-        if not config.keep:
+        if not keep:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+def run(config: BenchStoreConfig) -> int:
+    with scratch_folder(config.data, "store", keep=config.keep) as folder:
+        figures = measure(config, folder)
     figures["config"] = {
         k: (str(val) if isinstance(val, Path) else val) for k, val in asdict(config).items()
     }

@@ -24,7 +24,6 @@ import io
 import json
 import logging
 import os
-import shutil
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -61,12 +60,9 @@ class FrameCodec:
         return out
 
     def decode(self, blobs: Sequence[bytes]) -> list[np.ndarray]:
-        return [
-            cv2.cvtColor(
-                cv2.imdecode(np.frombuffer(b, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB
-            )
-            for b in blobs
-        ]
+        from backend.store.images import decode
+
+        return [decode(b) for b in blobs]  # OpenCV reads PNG, JPEG, WebP and AVIF alike
 
 
 @dataclass(frozen=True)
@@ -84,6 +80,7 @@ class VideoCodec:
         buf = io.BytesIO()
         with av.open(buf, "w", format="matroska") as out:
             stream = out.add_stream(self.codec, rate=10)
+            assert isinstance(stream, av.VideoStream)
             stream.width, stream.height = frames[0].shape[1], frames[0].shape[0]
             stream.pix_fmt = self.pix_fmt
             stream.options = dict(self.options)
@@ -98,7 +95,7 @@ class VideoCodec:
     def decode(self, blobs: Sequence[bytes]) -> list[np.ndarray]:
         import av
 
-        with av.open(io.BytesIO(blobs[0])) as src:
+        with av.open(io.BytesIO(blobs[0]), "r") as src:
             return [fr.to_ndarray(format="rgb24") for fr in src.decode(video=0)]
 
 
@@ -320,16 +317,10 @@ def _table(result: dict[str, Any]) -> str:
 
 
 def run(cfg: BenchCodecsConfig) -> int:
-    from backend.datadir import default_data_dir
+    from backend.store.bench import scratch_folder
 
-    base = cfg.data if cfg.data is not None else default_data_dir()
-    scratch = base / "bench" / f"codecs-{os.getpid()}"
-    shutil.rmtree(scratch, ignore_errors=True)
-    scratch.mkdir(parents=True)
-    try:
+    with scratch_folder(cfg.data, "codecs") as scratch:
         result = measure(cfg, scratch)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
     print(_table(result))
     if cfg.json:
         print(json.dumps(result))

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.store.codecbench import AXES, live_wrench, wrench_error
+from backend.store.codecbench import AXES, BenchCodecsConfig, live_wrench, wrench_error
+from backend.store.codecbench import measure as codec_measure
 
 pytestmark = pytest.mark.slow
 
@@ -24,7 +25,8 @@ def test_f_tilde_from_stored_sts_frames_matches_the_live_reading(tmp_path: Path)
     from backend.workflows.cli import collect_demos
     from backend.workflows.headless import HeadlessRig
 
-    store = st.Store.open_in(tmp_path / "data")
+    data = tmp_path / "data"
+    store = st.Store.open_in(data)
     rig = HeadlessRig(store=store)
     try:
         (result,) = collect_demos(rig, "GlassKnobOpen", [0])
@@ -45,3 +47,14 @@ def test_f_tilde_from_stored_sts_frames_matches_the_live_reading(tmp_path: Path)
     for axis in AXES:
         assert err["mean_pct"][axis] <= 1.0, (axis, err)
         assert err["p95_pct"][axis] <= 1.0, (axis, err)
+
+    # the codec bench on the same episode tells a lossless codec from a lossy one
+    result = codec_measure(
+        BenchCodecsConfig(episodes=[result.episode_id], only=["png-stored", "jpeg90"], data=data),
+        tmp_path / "scratch",
+    )
+    rows = {(r["codec"], r["camera"]): r for r in result["rows"]}
+    png, jpeg = rows["png-stored", "sts"], rows["jpeg90", "sts"]
+    assert png["lossless"] and png["within_1pct"] and png["psnr_db"] == 100.0
+    assert not jpeg["lossless"] and jpeg["kb_per_frame"] < png["kb_per_frame"]
+    assert max(jpeg["fz_error"]["mean_pct"].values()) > 0
