@@ -12,6 +12,12 @@ COMMANDS = [
         help="time recording a step and reading an episode in the SQLite store",
     ),
     Command(
+        name="bench codecs",
+        config="backend.store.codecbench:BenchCodecsConfig",
+        run="backend.store.codecbench:run",
+        help="size, speed and F~ error of frame codecs on recorded twin episodes",
+    ),
+    Command(
         name="collect",
         config="backend.workflows.cli:CollectConfig",
         run="backend.workflows.cli:run_collect",
@@ -40,6 +46,12 @@ COMMANDS = [
         config="backend.rig.check:RigCheckConfig",
         run="backend.rig.check:run",
         help="validate a rig file and connect to its robot, cameras and LED switch",
+    ),
+    Command(
+        name="bench idle",
+        config="backend.rig.idlebench:BenchIdleConfig",
+        run="backend.rig.idlebench:run",
+        help="CPU share of an idle studio (nobody watching, nothing recording)",
     ),
     Command(
         name="bench rig",

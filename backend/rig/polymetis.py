@@ -196,7 +196,7 @@ class PolymetisRobot(RobotBackend):
 
     # ------------------------------------------------------------ state
     def step(self) -> RobotState:
-        return self.state(images=True)
+        return self.state(images=self.images_wanted)
 
     def state(self, images: bool = False) -> RobotState:
         rs = self._r().get_robot_state()
