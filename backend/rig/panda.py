@@ -338,7 +338,7 @@ class PandaRobot(RobotBackend):
     # ------------------------------------------------------------ state
     def step(self) -> RobotState:
         self._check()
-        return self.state(images=True)
+        return self.state(images=self.images_wanted)
 
     def state(self, images: bool = False) -> RobotState:
         panda = self._p()

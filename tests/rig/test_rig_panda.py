@@ -33,7 +33,9 @@ def rigfile(tmp_path: Path) -> RigFile:
 @pytest.fixture
 def rig(rigfile: RigFile) -> Iterator[Rig]:
     config = RigConfig(speed=5.0, lease_ttl_s=5.0, limits=rigfile.safety_limits(), sts=rigfile.sts)
-    r = Rig(lambda: PandaRobot(rigfile), config).start()
+    r = Rig(lambda: PandaRobot(rigfile), config)
+    r.hub.add_watcher(lambda: True)  # a viewer watches: the cameras are read every period
+    r.start()
     r.lease.acquire("op")
     yield r
     r.stop()
