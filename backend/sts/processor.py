@@ -32,6 +32,7 @@ from backend.sts.config import StsConfig
 from backend.sts.depth import SpacingDepth
 from backend.sts.errors import TooFewMarkersError
 from backend.sts.markers import MarkerDetector, dot_contrast, grid_regularity
+from backend.sts.statistics import FrameDeformation, frame_deformation, reference_pitch
 from backend.sts.tracker import MarkerTracker
 from backend.sts.wrench import ContactFlag, compute_wrench
 
@@ -55,6 +56,8 @@ class StsReading:
     new_reference: True when this frame became the reference.
     deadband_reset: True when the frame was within the dead-band (F~ exactly 0).
     processing_ms: wall time of :meth:`StsProcessor.process` for this frame.
+    pitch_px: the reference markers' dot pitch (median nearest-neighbour distance, px;
+        0 without a reference).
     """
 
     markers: np.ndarray
@@ -70,6 +73,7 @@ class StsReading:
     new_reference: bool
     deadband_reset: bool
     processing_ms: float
+    pitch_px: float = 0.0
 
     @property
     def n_markers(self) -> int:
@@ -81,13 +85,21 @@ class StsReading:
         """Reference markers matched by the tracker in this frame."""
         return int(self.matched.sum())
 
+    @property
+    def deformation(self) -> FrameDeformation | None:
+        """Displacement statistics in px and pitches, unmatched share (None without a
+        reference); see :mod:`backend.sts.statistics`."""
+        return frame_deformation(self.displacement, self.matched, self.pitch_px)
+
     def summary(self) -> dict[str, object]:
-        """JSON-ready ``{"markers", "tracked", "wrench", "contact"}``."""
+        """JSON-ready ``{"markers", "tracked", "wrench", "contact", "deformation"}``."""
+        stats = self.deformation
         return {
             "markers": self.n_markers,
             "tracked": self.n_tracked,
             "wrench": [float(v) for v in self.wrench],
             "contact": bool(self.contact),
+            "deformation": None if stats is None else stats.to_dict(),
         }
 
 
@@ -108,6 +120,7 @@ class StsProcessor:
         self._tracker: MarkerTracker | None = None
         self._depth: SpacingDepth | None = None
         self._last_reference_count = 0
+        self._pitch = 0.0
         self.reset(reference)
 
     @property
@@ -202,6 +215,7 @@ class StsProcessor:
         self._last_reference_count = len(markers)
         self._tracker = MarkerTracker(markers, self.config)
         self._depth = SpacingDepth(markers, self.config.depth_min)
+        self._pitch = reference_pitch(markers)
         self._contact.reset()
         log.debug("STS reference set: %d markers", len(markers))
 
@@ -247,6 +261,7 @@ class StsProcessor:
             new_reference=new_reference,
             deadband_reset=step.deadband_reset,
             processing_ms=(time.perf_counter() - t0) * 1e3,
+            pitch_px=self._pitch,
         )
 
     def _empty(self, markers: np.ndarray, t0: float) -> StsReading:

@@ -25,6 +25,7 @@ from backend.store import values as store_values
 from sim.tasks import TASKS
 from studio.ui import forms
 from studio.ui.dataset_export import DatasetExport
+from studio.ui.review_deformation import DeformationReview
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
@@ -116,6 +117,7 @@ class ReviewPanel:
             title="mode and contact",
             aspect=2.0,
         )
+        self.deformation = DeformationReview(gui, session)
         with gui.add_folder("Label"):
             self.set_outcome = gui.add_dropdown(
                 "Outcome", store_values.OUTCOMES, initial_value="unknown"
@@ -231,6 +233,7 @@ class ReviewPanel:
             return
         self.current = ep
         self.signals = EpisodeSignals(steps) if steps else None
+        self.deformation.show(ep.id)
         why = f" ({ep.failure_reason})" if ep.failure_reason else ""
         status = f"deleted: {ep.deleted_reason}" if ep.status == "deleted" else ep.status
         self.info.content = (
