@@ -1,5 +1,11 @@
 """``sts-studio experiment replay-fm``: replay success and force error with and without
-force matching, on the twin with scripted demos (the paper's replay comparison)."""
+force matching, on the twin with scripted demos (the paper's replay comparison).
+
+``--sweep PARAM=V1,V2,...`` runs the whole experiment (calibration, demos, replays) once
+per value of one of the twin's uncertain physics parameters (:mod:`sim.physics_domain`)
+on a fresh twin, prints the table per value and one summary row per value, and writes
+a PNG of FM and plain replay success against the parameter, one panel per task.
+"""
 
 from __future__ import annotations
 
@@ -26,16 +32,50 @@ class ReplayFmConfig:
         default=None,
         metadata={"help": "data folder to keep the episodes (default: a temporary one)"},
     )
+    sweep: str | None = field(
+        default=None,
+        metadata={
+            "help": "PARAM=V1,V2,...: run once per value of a physics parameter "
+            "(sim.physics_domain), one row per value, and plot success against it"
+        },
+    )
+    plot: Path | None = field(
+        default=None,
+        metadata={"help": "the sweep's PNG (default: replay-fm-sweep-PARAM.png here)"},
+    )
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
         from sim.tasks import TASKS
 
+        if self.sweep is not None:
+            parse_sweep(self.sweep)
         if self.demos < 1:
             raise ConfigError(f"--demos must be a positive count, got {self.demos}")
         bad = [t for t in self.tasks if t not in TASKS]
         if bad:
             raise ConfigError(f"unknown tasks {bad}; valid tasks: {', '.join(TASKS)}")
+
+
+def parse_sweep(text: str) -> tuple[str, list[float]]:
+    """``"PARAM=V1,V2,..."`` -> (PARAM, [V1, V2, ...]); ConfigError naming what is valid."""
+    from sim.physics_domain import PHYSICS, parameter
+
+    name, sep, values = text.partition("=")
+    name = name.strip()
+    if not sep or not values.strip():
+        raise ConfigError(
+            f"--sweep takes PARAM=V1,V2,... (e.g. hinge_stiffness=4,8), got {text!r}; "
+            f"valid parameters: {', '.join(PHYSICS)}"
+        )
+    p = parameter(name)
+    try:
+        parsed = [float(v) for v in values.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(
+            f"--sweep {name}: values must be numbers separated by commas, got {values!r}"
+        ) from None
+    return name, [p.check(v) for v in parsed]
 
 
 def true_normal_force(store, episode_id: int) -> np.ndarray:
@@ -50,7 +90,11 @@ def true_normal_force(store, episode_id: int) -> np.ndarray:
     return np.array(out)
 
 
-def run(cfg: ReplayFmConfig) -> int:
+def measure(cfg: ReplayFmConfig, physics: dict[str, float] | None = None, calibration=None) -> dict:
+    """One run of the experiment on a fresh twin with ``physics`` values set
+    (:func:`sim.physics_domain.apply`); prints a line per task, returns the result.
+    ``calibration``: a CalibrationRun to reuse instead of calibrating (the result's
+    ``calibration_run`` is the one used)."""
     from backend import store as st
     from backend.workflows.calibrate import calibration_program, store_calibration
     from backend.workflows.cli import collect_demos, force_error, relative_error, replay_dataset
@@ -68,7 +112,14 @@ def run(cfg: ReplayFmConfig) -> int:
     rig = HeadlessRig(store=store)
     t0 = time.perf_counter()
     try:
-        cal_run = rig.run(calibration_program)
+        if physics:
+            from backend.rig.twin_robot import TwinRobot
+            from sim.physics_domain import apply
+
+            backend = rig.backend
+            assert isinstance(backend, TwinRobot) and backend.twin is not None
+            apply(backend.twin, physics)
+        cal_run = calibration if calibration is not None else rig.run(calibration_program)
         store_calibration(store, cal_run, accept=True)
         tasks: dict[str, dict] = {}
         for task in cfg.tasks:
@@ -118,8 +169,67 @@ def run(cfg: ReplayFmConfig) -> int:
             for t, r in tasks.items()
         },
         "calibration_r2": {a: r["r2"] for a, r in cal_run.report().items()},
+        "physics": dict(physics or {}),
         "wall_s": round(time.perf_counter() - t0, 1),
     }
+    result["calibration_run"] = cal_run
+    return result
+
+
+def run(cfg: ReplayFmConfig) -> int:
+    if cfg.sweep is None:
+        result = measure(cfg)
+        del result["calibration_run"]
+    else:
+        result = {"sweep": sweep(cfg)}
     if cfg.json:
         print(json.dumps(result))
     return 0
+
+
+def sweep(cfg: ReplayFmConfig) -> dict:
+    """The experiment once per value of ``cfg.sweep``; prints one row per value and
+    writes the sensitivity PNG. A parameter that cannot change the calibration (the
+    hinges', the handle's friction) is swept with one calibration. Returns ``{"parameter", "unit", "nominal", "rows":
+    [{"value", "tasks", "calibration_r2"}], "plot"}``."""
+    from backend.workflows.plots import sensitivity_png
+    from sim.physics_domain import parameter
+
+    assert cfg.sweep is not None
+    name, values = parse_sweep(cfg.sweep)
+    p = parameter(name)
+    rows = []
+    calibration = None
+    for value in values:
+        print(f"--- {name} = {value:g} {p.unit}")
+        res = measure(cfg, {name: value}, calibration)
+        if not p.touches_calibration:  # the hinges cannot change the sensor's calibration
+            calibration = res["calibration_run"]
+        rows.append(
+            {"value": value, "tasks": res["tasks"], "calibration_r2": res["calibration_r2"]}
+        )
+    print(f"{name} ({p.unit}; nominal {p.nominal:g}): FM / plain replay success per task")
+    for row in rows:
+        cells = "  ".join(
+            f"{t} {r['fm_success']:.0%}/{r['nofm_success']:.0%} (F~z err {r['fm_force_error']:.2f})"
+            for t, r in row["tasks"].items()
+        )
+        print(f"{name}={row['value']:g}  {cells}")
+    panels = {
+        t: {
+            "FM": [row["tasks"][t]["fm_success"] for row in rows],
+            "plain": [row["tasks"][t]["nofm_success"] for row in rows],
+        }
+        for t in cfg.tasks
+    }
+    png = sensitivity_png(values, panels, xlabel=f"{name} ({p.unit}); success", nominal=p.nominal)
+    path = Path(cfg.plot) if cfg.plot is not None else Path(f"replay-fm-sweep-{name}.png")
+    path.write_bytes(png)
+    print(f"sensitivity plot: {path}")
+    return {
+        "parameter": name,
+        "unit": p.unit,
+        "nominal": p.nominal,
+        "rows": rows,
+        "plot": str(path),
+    }

@@ -71,3 +71,71 @@ def scatter_fit_png(
     ok, buf = cv2.imencode(".png", img)
     assert ok
     return buf.tobytes()
+
+
+#: BGR colours of the sensitivity plot's series, in order.
+SERIES_COLOURS = ((40, 140, 40), (40, 40, 220), (200, 120, 40), (120, 40, 160))
+
+
+def sensitivity_png(
+    x: list[float],
+    panels: dict[str, dict[str, list[float]]],
+    *,
+    xlabel: str,
+    nominal: float | None = None,
+    panel_size: tuple[int, int] = (300, 220),
+) -> bytes:
+    """A PNG of one panel per key of ``panels`` (e.g. a task), each drawing its series
+    (name -> one y in [0, 1] per x, e.g. success rates) against ``x``; a dashed grey
+    line marks ``nominal``. Panels are laid out in two columns."""
+    w, h = panel_size
+    names = list(panels)
+    cols = min(2, max(1, len(names)))
+    rows = (len(names) + cols - 1) // cols
+    img = np.full((rows * h, cols * w, 3), 255, np.uint8)
+    left, right, top, bottom = 40, 10, 24, 34
+    xs = np.asarray(x, float)
+    x0, x1 = float(xs.min()), float(xs.max())
+    if x1 - x0 < 1e-12:
+        x0, x1 = x0 - 1, x1 + 1
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    for k, name in enumerate(names):
+        ox, oy = (k % cols) * w, (k // cols) * h
+
+        def px(xv, yv, ox=ox, oy=oy):
+            u = ox + left + (np.asarray(xv, float) - x0) / (x1 - x0) * (w - left - right)
+            v = oy + h - bottom - np.asarray(yv, float) * (h - top - bottom)
+            return u, v
+
+        cv2.rectangle(img, (ox + left, oy + top), (ox + w - right, oy + h - bottom), (200,) * 3, 1)
+        if nominal is not None and x0 <= nominal <= x1:
+            u, _ = px(nominal, 0.0)
+            for v in range(oy + top, oy + h - bottom, 6):
+                cv2.line(img, (int(u), v), (int(u), v + 3), (150,) * 3, 1)
+        for j, (series, ys) in enumerate(panels[name].items()):
+            colour = SERIES_COLOURS[j % len(SERIES_COLOURS)]
+            us, vs = px(xs, np.clip(np.asarray(ys, float), 0, 1))
+            pts = np.stack([us, vs], axis=1).astype(np.int32)
+            cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
+            for u, v in pts:
+                cv2.circle(img, (int(u), int(v)), 3, colour, -1, cv2.LINE_AA)
+            cv2.putText(
+                img, series, (ox + left + 6 + 70 * j, oy + top + 14), font, 0.38, colour, 1,
+                cv2.LINE_AA,
+            )  # fmt: skip
+        cv2.putText(img, name, (ox + left, oy + 16), font, 0.45, (20,) * 3, 1, cv2.LINE_AA)
+        for yv in (0.0, 1.0):
+            _, v = px(x0, yv)
+            cv2.putText(
+                img, f"{yv:.0%}", (ox + 2, int(v) + 4), font, 0.35, (90,) * 3, 1, cv2.LINE_AA
+            )
+        for xv in xs:
+            u, _ = px(xv, 0.0)
+            cv2.putText(
+                img, f"{xv:g}", (int(u) - 8, oy + h - bottom + 14), font, 0.35, (90,) * 3, 1,
+                cv2.LINE_AA,
+            )  # fmt: skip
+        cv2.putText(img, xlabel, (ox + left, oy + h - 6), font, 0.38, (60,) * 3, 1, cv2.LINE_AA)
+    ok, buf = cv2.imencode(".png", img)
+    assert ok
+    return buf.tobytes()
