@@ -32,6 +32,13 @@ class EvalConfig:
     episodes: int = field(default=10, metadata={"help": "test episodes"})
     test_seed: int = field(default=1000, metadata={"help": "seed of the first test episode"})
     max_steps: int | None = field(default=None, metadata={"help": "cut episodes short (checks)"})
+    physics_seed: int | None = field(
+        default=None,
+        metadata={
+            "help": "draw the twin's uncertain physics (sim.physics_domain) per episode from "
+            "this seed, recorded with each episode (default: nominal physics)"
+        },
+    )
     data: Path | None = field(default=None, metadata={"help": "data folder"})
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
@@ -59,7 +66,15 @@ def run(config: EvalConfig) -> int:
         except ModelsError as exc:
             raise ConfigError(str(exc)) from None
         seeds = [config.test_seed + i for i in range(config.episodes)]
-        summary = evaluate(policy, config.task, seeds, store, model.id, config.max_steps)
+        summary = evaluate(
+            policy,
+            config.task,
+            seeds,
+            store,
+            model.id,
+            config.max_steps,
+            physics_seed=config.physics_seed,
+        )
     print(
         f"model {model.id} ({model.dataset}, {model.observation_set}, {model.profile}, "
         f"seed {model.seed}) on {config.task}"

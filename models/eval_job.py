@@ -2,7 +2,8 @@
 
 Config (the job's frozen JSON object): ``model_id`` (a registered model), ``task``,
 ``episodes`` (default 10), ``test_seed`` (default 1000: episode i uses seed test_seed + i),
-``max_steps`` (optional cut, for checks). Every rollout is stored as a ``rollout`` episode
+``max_steps`` (optional cut, for checks), ``physics_seed`` (optional: draw the twin's
+uncertain physics per episode, recorded with it). Every rollout is stored as a ``rollout`` episode
 with the model as its policy; progress is episodes done / episodes, the message says the
 last verdict, and ``result`` holds the success rate, the failures of the policy and of the
 twin counted apart (``policy_failures``, ``twin_failures``: a rollout the twin failed is
@@ -49,13 +50,14 @@ class EvalRequest:
     episodes: int = 10
     test_seed: int = 1000
     max_steps: int | None = None
+    physics_seed: int | None = None  # draw the twin's uncertain physics per episode
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise RequestError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}")
-        for name in ("model_id", "episodes", "test_seed", "max_steps"):
+        for name in ("model_id", "episodes", "test_seed", "max_steps", "physics_seed"):
             value = getattr(self, name)
-            if value is None and name == "max_steps":
+            if value is None and name in ("max_steps", "physics_seed"):
                 continue
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise RequestError(f"{name}: {value!r} is not a non-negative integer")
@@ -128,6 +130,7 @@ def _evaluate(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> 
             request.max_steps,
             on_rollout=report,
             should_stop=watch,
+            physics_seed=request.physics_seed,
         )
     except EvaluationCancelled as exc:
         store_jobs.update_job(

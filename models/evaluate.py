@@ -28,6 +28,7 @@ from models.policy import Policy
 from models.poses import PoseHistory
 from sim.env import StsEnv
 from sim.errors import ActionError, SimError
+from sim.physics_domain import draw_and_apply
 
 log = logging.getLogger(__name__)
 CONTROL_DT_S = 0.1
@@ -83,20 +84,31 @@ def rollout(
     policy_id: int | None = None,
     max_steps: int | None = None,
     should_stop: Callable[[], bool] | None = None,
+    physics_seed: int | None = None,
 ) -> RolloutResult:
     """Run one episode; record it in ``store`` when given. ``max_steps`` cuts it short
     (outcome ``unknown``; for quick checks, not for success rates). ``should_stop`` is
-    checked every step: the episode is then aborted and EvaluationCancelled raised."""
+    checked every step: the episode is then aborted and EvaluationCancelled raised.
+    ``physics_seed`` draws the twin's uncertain physics for this episode (recorded in its
+    settings; :func:`sim.physics_domain.draw_and_apply`); None keeps the twin's."""
+    physics = draw_and_apply(env.twin, physics_seed, seed)
     mode = _initial_mode(policy)
     try:
         obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
     except SimError as exc:  # the start pose could not be set up: no steps to keep
-        episode_id = _begin(store, env, policy, seed, policy_id, None, None)
+        episode_id = _begin(store, env, policy, seed, policy_id, None, None, physics)
         return _twin_failed(store, episode_id, seed, 0, exc)
     start = np.concatenate([obs["tool_pos"], obs["tool_quat"]])
     history = PoseHistory(start)
     episode_id = _begin(
-        store, env, policy, seed, policy_id, list(start), [float(q) for q in env.twin.q()]
+        store,
+        env,
+        policy,
+        seed,
+        policy_id,
+        list(start),
+        [float(q) for q in env.twin.q()],
+        physics,
     )
     limit = max_steps if max_steps is not None else 10**9
     steps = 0
@@ -166,6 +178,7 @@ def _begin(
     policy_id: int | None,
     start: list[float] | None,
     joints: list[float] | None,
+    physics: dict | None,
 ) -> int | None:
     if store is None:
         return None
@@ -181,6 +194,7 @@ def _begin(
             "observations": list(policy.spec.observations),
             "mode_output": policy.spec.has_mode,
             "profile": policy.metadata.get("profile"),
+            **({"physics": physics} if physics else {}),
         },
     ).id
 
@@ -236,14 +250,16 @@ def evaluate(
     env: StsEnv | None = None,
     on_rollout: Callable[[RolloutResult], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    physics_seed: int | None = None,
 ) -> EvalSummary:
-    """Roll ``policy`` out once per seed on ``task`` (one twin, this thread only)."""
+    """Roll ``policy`` out once per seed on ``task`` (one twin, this thread only);
+    ``physics_seed`` as in :func:`rollout`."""
     own = env is None
     env = env if env is not None else StsEnv(task)
     results = []
     try:
         for seed in seeds:
-            r = rollout(env, policy, seed, store, policy_id, max_steps, should_stop)
+            r = rollout(env, policy, seed, store, policy_id, max_steps, should_stop, physics_seed)
             log.info(
                 "%s seed %d: %s (%s, %d steps)",
                 task,

@@ -49,6 +49,13 @@ class CollectConfig:
     keep_failed: bool = field(
         default=False, metadata={"help": "also put failed demos in the dataset"}
     )
+    physics_seed: int | None = field(
+        default=None,
+        metadata={
+            "help": "draw the twin's uncertain physics (sim.physics_domain) per demo from "
+            "this seed, recorded with each episode (default: nominal physics)"
+        },
+    )
     data: Path | None = field(default=None, metadata={"help": "data folder"})
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
@@ -60,20 +67,30 @@ class CollectConfig:
             raise ConfigError("--skill-noise must be between 0 and 1")
 
 
-def collect_demos(rig, task: str, seeds, skill_noise: float = 0.3) -> list:
+def collect_demos(
+    rig, task: str, seeds, skill_noise: float = 0.3, physics_seed: int | None = None
+) -> list:
     """Teach one scripted raw demo per seed on the twin; returns the TeachResults (outcome
-    ``aborted`` for a demo the twin failed)."""
+    ``aborted`` for a demo the twin failed).
+
+    physics_seed: None keeps the twin's physics; a number draws the uncertain physics
+    (:func:`sim.physics_domain.draw`) per demo from (physics_seed, demo seed), applies it
+    and records it in the episode's settings (``physics``: ``{"seed", "values"}``).
+    """
     from backend.workflows.headless import EpisodeFailed
-    from backend.workflows.teach import ScriptedHand, TeachResult, teach_program
+    from backend.workflows.teach import ScriptedHand, TeachResult, TeachSettings, teach_program
+    from sim import physics_domain
     from sim.demonstrator import DemoConfig
     from sim.errors import SimError
 
     results = []
     for seed in seeds:
         try:
+            physics = physics_domain.draw_and_apply(rig.backend.twin, physics_seed, seed)
+            teach = TeachSettings(physics=physics)
             rig.backend.reset_task(task, seed)
             hand = ScriptedHand(rig.backend.twin, task, seed, DemoConfig(skill_noise=skill_noise))
-            results.append(rig.run(teach_program, task, seed=seed, hand=hand))
+            results.append(rig.run(teach_program, task, seed=seed, hand=hand, settings=teach))
         except EpisodeFailed as exc:
             results.append(TeachResult(exc.episode_id, exc.steps, "aborted", exc.reason))
         except SimError as exc:  # the reset before the program
@@ -94,7 +111,11 @@ def run_collect(cfg: CollectConfig) -> int:
     rig = HeadlessRig(store=store)
     try:
         results = collect_demos(
-            rig, cfg.task, range(cfg.seed, cfg.seed + cfg.demos), cfg.skill_noise
+            rig,
+            cfg.task,
+            range(cfg.seed, cfg.seed + cfg.demos),
+            cfg.skill_noise,
+            physics_seed=cfg.physics_seed,
         )
     finally:
         rig.close()

@@ -15,7 +15,8 @@ the scripted :class:`sim.demonstrator.VirtualHuman` through :class:`ScriptedHand
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +29,8 @@ from studio.configs import ConfigError
 class TeachSettings:
     start_threshold: float = 0.005  # m moved before recording starts
     max_steps: int = MAX_STEPS
+    #: the twin's drawn physics to record with the episode (sim.physics_domain.draw)
+    physics: dict[str, Any] | None = field(default=None, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.start_threshold <= 0.05:
@@ -93,7 +96,11 @@ def teach_program(
                     seed=seed,
                     start_joints=snap.q,
                     start_tool_pose=pose7(snap),
-                    settings={"start_threshold": settings.start_threshold, "sts_mode": "tactile"},
+                    settings={
+                        "start_threshold": settings.start_threshold,
+                        "sts_mode": "tactile",
+                        **({"physics": settings.physics} if settings.physics else {}),
+                    },
                 ).id
                 continue
             steps += 1
