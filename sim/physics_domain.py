@@ -6,14 +6,17 @@ for both. Values are applied to a live :class:`sim.twin.Twin` (its model's array
 its hinge springs) with :func:`apply`; :func:`draw` picks values uniformly within the
 ranges from a seed, so an episode can record exactly what it ran with.
 
-The hinge spring's nominal stiffness is an identification, not a measurement: the
-paper reports that plain (not force-matched) replays slip off in all four tasks while
-force-matched ones succeed (its section 9); in the twin that holds for the close tasks
-only once the spring needs more friction than a plain replay's ~3.7 N press gives
-(about 5 Nm/rad and up over 0.35 rad, measured by ``experiment replay-fm --sweep``),
-and a kitchen cabinet's self-closing hinges give 2-4 Nm at closed (two concealed
-hinges of ~1-2 Nm each), i.e. 6-11 Nm/rad over a 0.35 rad (20 degree) closing region.
-8 Nm/rad lies inside both.
+The hinge spring's nominal stiffness is not yet identified, and stays at the twin's
+original 4 Nm/rad. The paper reports that plain (not force-matched) replays slip off in
+all four tasks while force-matched ones succeed (its section 9); in the twin plain close
+replays succeed at 4 Nm/rad and fail from 6 Nm/rad (force-matched ones still succeed;
+``experiment replay-fm --sweep hinge_stiffness=4,6,8``), and a kitchen cabinet's
+self-closing hinges plausibly pull with 2-4 Nm at closed (two concealed hinges of ~1-2
+Nm each), i.e. 6-11 Nm/rad over a 0.35 rad closing region. But from 6 Nm/rad the
+scripted demonstrator fails every FlatHandleOpen raw demo (it loses the plate while
+dragging the door open against the spring), so raising the nominal waits for a
+demonstrator that opens against it, or for the real cabinet's closing torque measured
+(a spring scale on the handle at a few angles).
 """
 
 from __future__ import annotations
@@ -123,10 +126,10 @@ PHYSICS: dict[str, PhysicsParameter] = {
     for p in (
         PhysicsParameter(
             "hinge_stiffness", "Nm/rad", 4.0, 3.0, 12.0,
-            "identified: plain replays slip in all four tasks, force-matched ones succeed "
-            "(paper sec. 9), which the twin shows from ~5 Nm/rad up; two concealed "
-            "self-closing hinges pull with 2-4 Nm at closed = 6-11 Nm/rad over 0.35 rad "
-            "(order-of-magnitude estimate; not measured on the rig's cabinet)",
+            "not identified: the paper's plain-replay slips need >= 6 Nm/rad in the twin "
+            "and two concealed self-closing hinges give 2-4 Nm at closed = 6-11 Nm/rad over "
+            "0.35 rad (estimate), but from 6 Nm/rad the scripted demonstrator fails "
+            "FlatHandleOpen; kept at the twin's original value (module docstring)",
             _set_spring("stiffness"), _get_spring("stiffness"),
             touches_calibration=False,
         ),
