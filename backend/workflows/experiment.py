@@ -50,6 +50,12 @@ class ReplayFmConfig:
 
         if self.sweep is not None:
             parse_sweep(self.sweep)
+        if self.plot is not None and not Path(self.plot).parent.is_dir():
+            # checked now, not after the sweep's runs
+            raise ConfigError(
+                f"--plot {self.plot}: folder {Path(self.plot).parent} does not exist; "
+                "give a path in an existing folder"
+            )
         if self.demos < 1:
             raise ConfigError(f"--demos must be a positive count, got {self.demos}")
         bad = [t for t in self.tasks if t not in TASKS]
