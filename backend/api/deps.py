@@ -1,5 +1,6 @@
 """Request dependencies as ``Annotated`` aliases: the studio's store, rig, data folder,
-and the calling client's id (header ``X-Client-Id``)."""
+the calling client's id (header ``X-Client-Id``, a label) and its control-lease token
+(header ``X-Lease-Token``, the credential that motion commands need)."""
 
 from __future__ import annotations
 
@@ -43,8 +44,8 @@ def get_client_id(
         Header(
             min_length=1,
             max_length=64,
-            description="who is calling (e.g. 'ui-1', 'eval-job-7'); the control lease "
-            "is held by a client id",
+            description="who is calling (e.g. 'ui-1', 'eval-job-7'): a label for display "
+            "and logs; control is proven by X-Lease-Token, never by this id",
         ),
     ],
 ) -> str:
@@ -54,8 +55,22 @@ def get_client_id(
         raise BadRequest(str(exc)) from None
 
 
+def get_lease_token(
+    x_lease_token: Annotated[
+        str | None,
+        Header(
+            max_length=128,
+            description="the token POST /rig/lease returned; every motion command, program "
+            "start, renew and release must present it",
+        ),
+    ] = None,
+) -> str | None:
+    return x_lease_token
+
+
 StudioDep = Annotated[Studio, Depends(get_studio)]
 StoreDep = Annotated[st.Store, Depends(get_store)]
 RigDep = Annotated[Rig, Depends(get_rig)]
 DataDirDep = Annotated[Path, Depends(get_data_dir)]
 ClientDep = Annotated[str, Depends(get_client_id)]
+TokenDep = Annotated[str | None, Depends(get_lease_token)]

@@ -18,14 +18,14 @@ Pieces (one idea per module):
 Using it::
 
     rig = Rig(lambda: TwinRobot(render=True), RigConfig(realtime=True), store=store).start()
-    rig.lease.acquire("ui-1")                       # motion needs the lease ...
-    rig.reset("FlatHandleOpen", seed=3, client="ui-1")
-    rig.apply_action([0.01, 0, 0, 0, 0, 0], client="ui-1")
-    rig.lease.renew("ui-1")                         # ... and a heartbeat within ttl (3 s)
+    token = rig.lease.acquire("ui-1").token         # motion needs the lease's token ...
+    rig.reset("FlatHandleOpen", seed=3, token=token)
+    rig.apply_action([0.01, 0, 0, 0, 0, 0], token=token)
+    rig.lease.renew(token)                          # ... and a heartbeat within ttl (3 s)
     snap = rig.latest                               # or rig.hub.subscribe(callback)
     rig.stop()
 
-Commands (:meth:`Rig.call` ``(name, *, client, timeout, **kwargs)`` and the typed
+Commands (:meth:`Rig.call` ``(name, *, token, caller, timeout, **kwargs)`` and the typed
 wrappers ``reset``, ``move_to_joints``, ``set_freedrive``, ``apply_action``,
 ``set_desired_pose``, ``set_hand_target``, ``set_sts_mode``, ``recover``,
 ``start_recording``, ``stop_recording``, ``abort_recording``) are queued and run in the
@@ -46,11 +46,11 @@ Program hook (for teach / replay / calibrate / evaluate)::
         ctx.finish_episode(outcome="success")
         return ctx.episode_id
 
-    handle = rig.run_program(teach, "FlatHandleOpen", client="ui-1", name="teach")
+    handle = rig.run_program(teach, "FlatHandleOpen", token=token, name="teach")
     handle.progress, handle.message, handle.status; handle.cancel(); handle.wait(timeout)
 
-``rig.run_program(fn, *args, client, name=None, **kwargs) -> ProgramHandle`` needs
-``client`` to hold the lease; one program at a time (ProgramBusy otherwise). ``fn(robot,
+``rig.run_program(fn, *args, token, name=None, **kwargs) -> ProgramHandle`` needs
+``token`` to be the lease holder's (the client id is only a label); one program at a time (ProgramBusy otherwise). ``fn(robot,
 ctx, *args, **kwargs)`` runs in the rig thread; a generator is advanced once per period
 *before* the backend steps; a plain function runs once. ``robot`` is the safety-checked
 :class:`~backend.rig.guarded.GuardedRobot` (no ``step``: the rig steps). The program is
@@ -66,13 +66,13 @@ Over HTTP a program is offered by registering it with the studio:
 (:class:`backend.server.ProgramSpec`; ``sts-studio serve`` loads the dict
 ``backend.workflows.programs:PROGRAMS`` if that module exists); ``POST
 /rig/programs/{name}`` validates the JSON body with the pydantic ``TeachParams`` and
-calls ``rig.run_program(fn, client=<X-Client-Id>, name=name, **params)``.
+calls ``rig.run_program(fn, token=<X-Lease-Token>, name=name, **params)``.
 
 Recorder hook: ``ctx.begin_episode(**backend.store.begin_episode keywords)`` (task
 defaults to the last reset's; start_joints/start_tool_pose to the arm's now),
 ``ctx.finish_episode(outcome=..., failure_reason=..., labels=..., notes=...)``,
 ``ctx.abort_episode(reason)``, ``ctx.episode_id``; the same from outside a program via
-``rig.start_recording(client=..., kind=..., task=...)`` / ``rig.stop_recording(...)``.
+``rig.start_recording(token=..., kind=..., task=...)`` / ``rig.stop_recording(...)``.
 While an episode is open, after every period the rig appends one step: t (s since the
 first step, robot clock), measured/desired pose (7,), joints, the action applied by
 ``robot.apply_action`` that period (or ``ctx.set_step(action=...)``), STS mode,
@@ -86,6 +86,6 @@ every period (keep it fast; it must not block).
 Faults: a backend error in ``step()``, ``state.extra["fault"]`` set by a backend (a
 reflex), or the measured tool leaving the workspace box / a joint at its limit. The arm
 holds, the program is cancelled, the open episode aborted; motion commands are refused
-until ``rig.recover(client=...)`` (which calls the backend's ``clear_fault()`` if it has
+until ``rig.recover(token=...)`` (which calls the backend's ``clear_fault()`` if it has
 one; outside the box, monitoring resumes once the tool is back inside).
 """

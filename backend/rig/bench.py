@@ -53,7 +53,9 @@ def measure(config: BenchRigConfig) -> dict[str, object]:
             ServerThread(studio, ApiSettings(port=0)) as server,
             httpx.Client(base_url=server.url, timeout=30) as http,
         ):
-            http.post("/rig/lease", headers=h).raise_for_status()
+            grant = http.post("/rig/lease", headers=h)
+            grant.raise_for_status()
+            h["X-Lease-Token"] = grant.json()["token"]
             http.post("/rig/reset", json={"task": "FlatHandleOpen", "seed": 0}, headers=h)
             if config.record:
                 http.post("/rig/recording", json={"kind": "raw"}, headers=h).raise_for_status()

@@ -1,7 +1,8 @@
 """The rig's command table: what callers may ask the rig thread to do, keyed by name.
 
 Each row runs in the rig thread as ``fn(core, client, **kwargs)``. ``motion`` rows need
-the caller to hold the control lease (and count as its heartbeat) and are refused
+the caller to present the control lease's token (and count as its heartbeat); ``client``
+is then the holder's client id (the label recorded as the actor), else None and are refused
 while the rig is faulted (``recover`` excepted); ``exclusive`` rows are refused while a
 program runs (the program owns the arm; cancel it first).
 """
@@ -44,7 +45,6 @@ def reset(core: RigCore, client: str | None, *, task: str, seed: int = 0) -> dic
     core.refuse_while_recording("reset the scene")
     _task(task)
     core.robot.reset_task(task, seed)
-    core.task, core.seed = task, int(seed)
     return {"task": task, "seed": int(seed), **_pose(core)}
 
 
@@ -53,8 +53,6 @@ def move_to_joints(
 ) -> dict[str, Any]:
     core.refuse_while_recording("move to joints")
     core.robot.move_to_joints(q, task=_task(task))
-    if task is not None:
-        core.task = task
     return _pose(core)
 
 
@@ -120,6 +118,7 @@ def robot_state(core: RigCore, client: str | None) -> Any:
 
 
 def start_program(core: RigCore, client: str | None, **kwargs: Any) -> Any:
+    kwargs["handle"].client_id = client  # the holder's id, not what the caller said
     return core.start_program(**kwargs)
 
 

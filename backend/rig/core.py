@@ -80,14 +80,30 @@ class RigCore:
         self.recorder = Recorder(store, self.period_s)
         self.images = images
         self.realtime = realtime
-        self.task: str | None = None
-        self.seed: int | None = None
         self.fault: dict[str, Any] | None = None
         self.program: ActiveProgram | None = None
         self.step_hooks: list[StepHook] = []
         self._box_suspended = False
         self._seq = 0
         self._last_state: RobotState | None = None
+
+    # the scene's task and seed live on the guarded robot, so that a program's reset
+    # (replay, calibrate) shows in snapshots as much as an operator's
+    @property
+    def task(self) -> str | None:
+        return self.robot.task
+
+    @task.setter
+    def task(self, value: str | None) -> None:
+        self.robot.task = value
+
+    @property
+    def seed(self) -> int | None:
+        return self.robot.seed
+
+    @seed.setter
+    def seed(self, value: int | None) -> None:
+        self.robot.seed = value
 
     # ------------------------------------------------------------ start
     def publish_initial(self) -> None:
@@ -99,7 +115,7 @@ class RigCore:
     def tick(self) -> Snapshot:
         t0 = time.perf_counter()
         for ev in self.lease.take_events():
-            if ev.kind in ("released", "expired"):
+            if ev.kind in ("released", "expired", "revoked"):
                 self.stop_motion(f"control lease of {ev.client_id!r} {ev.kind}")
         self._advance_program()
         state = self._step_backend()
@@ -202,6 +218,7 @@ class RigCore:
             truth=state.truth,
             task=self.task,
             seed=self.seed,
+            resets=self.robot.resets,
             fault=self.fault,
             lease=self.lease.info().to_dict(),
             recording=self.recording_info(),

@@ -35,6 +35,12 @@ class GuardedRobot:
         self.tactile = tactile
         #: the delta applied by the last apply_action in this period (the recorder stores it)
         self.last_action: np.ndarray | None = None
+        #: the scene as the last reset left it, whoever reset it (operator or program):
+        #: the task (None for the calibration set-up or unknown), its seed, and a count of
+        #: resets (snapshots carry it so views can follow a reset to the same task)
+        self.task: str | None = None
+        self.seed: int | None = None
+        self.resets = 0
 
     @property
     def kind(self) -> str:
@@ -54,17 +60,22 @@ class GuardedRobot:
             raise SafetyError(f"seed must be an integer, got {seed!r}")
         self.backend.reset_task(task, int(seed))
         self.tactile.reset()
+        self.task, self.seed, self.resets = task, int(seed), self.resets + 1
 
     def reset_calibration(self, seed: int) -> None:
         """The calibration start (membrane just short of the fixed object), stiff."""
         self.backend.reset_calibration(int(seed))
         self.tactile.reset()
+        self.task, self.seed, self.resets = None, int(seed), self.resets + 1
 
     def move_to_joints(self, q: object, task: str | None = None) -> None:
         """Go to joint angles (7,) rad inside the joint limits (e.g. a raw demo's start)."""
         target = self.limits.check_joints(q)
         self.backend.move_to_joints(target, task=task)
         self.tactile.reset()
+        if task is not None:
+            self.task, self.seed = task, None
+        self.resets += 1
 
     # ------------------------------------------------------------ motion
     def set_freedrive(self, on: bool) -> None:

@@ -1,11 +1,15 @@
 """The control lease: which client may command motion, with a deadman timeout.
 
-A client acquires the lease with its id and renews it by heartbeat (any renew or
-motion command counts); without one for ``ttl_s`` seconds the lease expires. Every
-change of holder (acquire, release, expiry) bumps :attr:`Lease.epoch` and is queued
-as an event that the rig thread takes each control period: losing the holder stops
-motion (the arm holds its pose, freedrive off), cancels the running program and aborts
-the episode being recorded. Observe-only clients never need the lease.
+Control is a secret, not a name. :meth:`Lease.acquire` takes a client id (a label for
+display and logs: ``ui-3``, ``eval-job-7``) and returns a :class:`LeaseGrant` whose
+``token`` is a random, unguessable string; every later renew, release and motion
+command must present that token. Knowing the holder's client id (which every browser
+is shown) gives nothing. A heartbeat (renew or any motion command) is needed within
+``ttl_s`` seconds or the lease expires. Every change of holder (acquire, release,
+revoke, expiry) bumps :attr:`Lease.epoch` and is queued as an event that the rig
+thread takes each control period: losing the holder stops motion (the arm holds its
+pose, freedrive off), cancels the running program and aborts the episode being
+recorded. Observe-only clients never need the lease. Refusals are logged (WARNING).
 
 Thread-safe: HTTP handlers and UI callbacks call it directly; the clock is injectable
 for tests (seconds, monotonic).
@@ -13,11 +17,16 @@ for tests (seconds, monotonic).
 
 from __future__ import annotations
 
+import hmac
+import logging
 import re
+import secrets
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+
+log = logging.getLogger(__name__)
 
 _CLIENT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:@\-]{0,63}$")
 
@@ -40,6 +49,8 @@ class LeaseRequired(LeaseError):
 
 @dataclass(frozen=True)
 class LeaseInfo:
+    """What anyone may see about the lease (never the token)."""
+
     holder: str | None
     expires_in_s: float | None
     ttl_s: float
@@ -55,8 +66,23 @@ class LeaseInfo:
 
 
 @dataclass(frozen=True)
+class LeaseGrant:
+    """What the acquirer alone gets: the token to present, and the lease's state."""
+
+    token: str
+    info: LeaseInfo
+
+    @property
+    def holder(self) -> str | None:
+        return self.info.holder
+
+    def to_dict(self) -> dict[str, object]:
+        return {**self.info.to_dict(), "token": self.token}
+
+
+@dataclass(frozen=True)
 class LeaseEvent:
-    kind: str  # "acquired", "released", "expired"
+    kind: str  # "acquired", "released", "expired", "revoked"
     client_id: str
     epoch: int
 
@@ -80,6 +106,7 @@ class Lease:
         self._clock = clock
         self._lock = threading.Lock()
         self._holder: str | None = None
+        self._token: str | None = None
         self._deadline = 0.0
         self.epoch = 0
         self._events: list[LeaseEvent] = []
@@ -91,76 +118,108 @@ class Lease:
     def _change(self, kind: str, client_id: str, new_holder: str | None) -> None:
         self.epoch += 1
         self._holder = new_holder
+        self._token = secrets.token_urlsafe(24) if new_holder is not None else None
         self._events.append(LeaseEvent(kind, client_id, self.epoch))
 
-    def acquire(self, client_id: str) -> LeaseInfo:
-        """Take the free lease (or renew one already held); LeaseHeld names the holder."""
+    def _is_holder(self, token: str | None) -> bool:
+        return (
+            self._token is not None
+            and isinstance(token, str)
+            and hmac.compare_digest(token.encode(), self._token.encode())
+        )
+
+    def acquire(self, client_id: str, token: str | None = None) -> LeaseGrant:
+        """Take the free lease as ``client_id`` and get a fresh token; with the current
+        token, renew it instead (same token). LeaseHeld names the holder otherwise, even
+        when ``client_id`` is the holder's: the id is a label, not a credential."""
         check_client_id(client_id)
         with self._lock:
             now = self._clock()
             self._expire(now)
-            if self._holder not in (None, client_id):
-                raise self._held_error(now, "acquire")
+            if self._holder is not None and not self._is_holder(token):
+                raise self._held_error(now, "acquire the lease", client_id)
             if self._holder is None:
                 self._change("acquired", client_id, client_id)
             self._deadline = now + self.ttl_s
-            return self._info(now)
+            assert self._token is not None
+            return LeaseGrant(self._token, self._info(now))
 
-    def renew(self, client_id: str) -> LeaseInfo:
+    def renew(self, token: str | None) -> LeaseInfo:
         """Heartbeat: extend the holder's lease by ttl_s."""
         with self._lock:
             now = self._clock()
-            self._require(client_id, now, "renew")
+            self._require(token, now, "renew the lease")
             self._deadline = now + self.ttl_s
             return self._info(now)
 
-    def release(self, client_id: str) -> LeaseInfo:
+    def release(self, token: str | None) -> LeaseInfo:
         with self._lock:
             now = self._clock()
-            self._require(client_id, now, "release")
-            self._change("released", client_id, None)
+            self._require(token, now, "release the lease")
+            assert self._holder is not None
+            self._change("released", self._holder, None)
             return self._info(now)
 
-    def require(self, client_id: str | None, action: str = "command motion") -> int:
-        """Raise unless ``client_id`` holds the lease; counts as a heartbeat. Returns the epoch."""
+    def revoke(self, reason: str) -> LeaseInfo:
+        """Take the lease from whoever holds it (in-process only: shutdown, tests); the rig
+        stops motion as on expiry. No effect when nobody holds it."""
         with self._lock:
             now = self._clock()
-            self._require(client_id, now, action)
-            self._deadline = now + self.ttl_s
-            return self.epoch
+            self._expire(now)
+            if self._holder is not None:
+                log.warning("control lease of %r revoked: %s", self._holder, reason)
+                self._change("revoked", self._holder, None)
+            return self._info(now)
 
-    def _require(self, client_id: str | None, now: float, action: str) -> None:
+    def require(self, token: str | None, action: str = "command motion", caller: str = "") -> str:
+        """Raise unless ``token`` is the holder's; counts as a heartbeat. Returns the
+        holder's client id (the label to record as the actor). ``caller``: who asked,
+        as they said (for the refusal's log line only)."""
+        with self._lock:
+            now = self._clock()
+            self._require(token, now, action, caller)
+            self._deadline = now + self.ttl_s
+            assert self._holder is not None
+            return self._holder
+
+    def _require(self, token: str | None, now: float, action: str, caller: str = "") -> None:
         self._expire(now)
-        if self._holder is not None and self._holder == client_id:
+        if self._holder is not None and self._is_holder(token):
             return
         if self._holder is None:
-            raise LeaseRequired(
-                f"client {client_id!r} may not {action}: nobody holds the control lease; "
-                "acquire it first (POST /rig/lease)",
+            err: LeaseError = LeaseRequired(
+                f"{_who(caller)} may not {action}: nobody holds the control lease; "
+                "acquire it first (POST /rig/lease) and present its token",
                 None,
             )
-        raise self._held_error(now, action, client_id)
+        else:
+            err = self._held_error(now, action, caller, with_token=token is not None)
+        log.warning("lease refusal: %s", err)
+        raise err
 
-    def _held_error(self, now: float, action: str, client_id: str | None = None) -> LeaseHeld:
+    def _held_error(
+        self, now: float, action: str, caller: str | None = None, *, with_token: bool = False
+    ) -> LeaseHeld:
         left = max(0.0, self._deadline - now)
-        who = f"client {client_id!r}" if client_id else "this client"
+        why = "its lease token is not the holder's" if with_token else "it presented no lease token"
         return LeaseHeld(
-            f"{who} may not {action}: the control lease is held by {self._holder!r} "
-            f"(expires in {left:.1f} s without a heartbeat)",
+            f"{_who(caller)} may not {action}: the control lease is held by {self._holder!r} "
+            f"(expires in {left:.1f} s without a heartbeat) and {why}",
             self._holder,
         )
 
-    def extend(self, client_id: str | None) -> None:
+    def extend(self, token: str | None) -> None:
         """Restart the holder's ttl after a long command (time the rig spent on the holder's
         command does not count against its heartbeat); no effect for anyone else."""
         with self._lock:
-            if client_id is not None and self._holder == client_id:
+            if self._holder is not None and self._is_holder(token):
                 self._deadline = self._clock() + self.ttl_s
 
-    def holds(self, client_id: str | None) -> bool:
+    def holds(self, token: str | None) -> bool:
+        """Whether ``token`` is the current holder's (unexpired) token."""
         with self._lock:
             self._expire(self._clock())
-            return client_id is not None and self._holder == client_id
+            return self._holder is not None and self._is_holder(token)
 
     def info(self) -> LeaseInfo:
         with self._lock:
@@ -178,3 +237,7 @@ class Lease:
             self._expire(self._clock())
             events, self._events = self._events, []
             return events
+
+
+def _who(caller: str | None) -> str:
+    return f"client {caller!r}" if caller else "this client"

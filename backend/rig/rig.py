@@ -64,7 +64,8 @@ class RigConfig:
 @dataclass
 class _Command:
     name: str
-    client: str | None
+    token: str | None  # the caller's lease token (motion commands)
+    caller: str  # who the caller says it is (logs only)
     kwargs: dict[str, Any]
     future: Future
 
@@ -221,8 +222,9 @@ class Rig:
             return  # the caller gave up waiting
         spec = COMMANDS[cmd.name]  # submit() checked the name
         try:
+            client = None  # the holder's client id, once its token was checked
             if spec.motion:
-                self.lease.require(cmd.client, spec.verb)
+                client = self.lease.require(cmd.token, spec.verb, cmd.caller)
                 if core.fault is not None and cmd.name != "recover":
                     raise RigFaulted(
                         f"the rig is faulted ({core.fault['reason']}); recover first "
@@ -235,14 +237,14 @@ class Rig:
                     f"program {core.program.handle.name!r} is running and owns the arm; "
                     "cancel it first"
                 )
-            result = spec.fn(core, cmd.client, **cmd.kwargs)
+            result = spec.fn(core, client, **cmd.kwargs)
         except BaseException as exc:
             cmd.future.set_exception(exc)
         else:
             cmd.future.set_result(result)
         finally:
             if spec.motion:
-                self.lease.extend(cmd.client)
+                self.lease.extend(cmd.token)
 
     def _fail_pending(self) -> None:
         while True:
@@ -254,18 +256,28 @@ class Rig:
                 item.future.set_exception(RigNotRunning("the rig stopped"))
 
     # ------------------------------------------------------------ commands
-    def submit(self, name: str, *, client: str | None = None, **kwargs: Any) -> Future:
-        """Queue command ``name`` (a row of :data:`backend.rig.commands.COMMANDS`)."""
+    def submit(
+        self, name: str, *, token: str | None = None, caller: str = "", **kwargs: Any
+    ) -> Future:
+        """Queue command ``name`` (a row of :data:`backend.rig.commands.COMMANDS`).
+        ``token``: the lease token from :meth:`Lease.acquire` (motion commands need the
+        holder's); ``caller``: who asks, as a label for the log of a refusal."""
         if name not in COMMANDS:
             raise KeyError(f"unknown rig command {name!r}; valid: {', '.join(COMMANDS)}")
         if not self.running:
             raise RigNotRunning("the rig is not running")
         fut: Future = Future()
-        self._queue.put(_Command(name, client, kwargs, fut))
+        self._queue.put(_Command(name, token, caller, kwargs, fut))
         return fut
 
     def call(
-        self, name: str, *, client: str | None = None, timeout: float | None = None, **kwargs: Any
+        self,
+        name: str,
+        *,
+        token: str | None = None,
+        caller: str = "",
+        timeout: float | None = None,
+        **kwargs: Any,
     ) -> Any:
         """Run command ``name`` in the rig thread and return its result or raise its error."""
         if threading.current_thread() is self._thread:
@@ -273,7 +285,7 @@ class Rig:
                 f"Rig.call({name!r}) from the rig thread would wait for itself; in a program "
                 "or step hook use the robot and ctx it was given"
             )
-        fut = self.submit(name, client=client, **kwargs)
+        fut = self.submit(name, token=token, caller=caller, **kwargs)
         wait = self.config.command_timeout_s if timeout is None else timeout
         try:
             return fut.result(wait)
@@ -281,52 +293,74 @@ class Rig:
             fut.cancel()
             raise RigTimeout(f"the rig did not run {name!r} within {wait} s") from None
 
-    def reset(self, task: str, seed: int = 0, *, client: str) -> dict[str, Any]:
-        return self.call("reset", client=client, task=task, seed=seed)
+    def reset(
+        self, task: str, seed: int = 0, *, token: str | None, caller: str = ""
+    ) -> dict[str, Any]:
+        return self.call("reset", token=token, caller=caller, task=task, seed=seed)
 
-    def move_to_joints(self, q: Any, task: str | None = None, *, client: str) -> dict[str, Any]:
-        return self.call("move_to_joints", client=client, q=q, task=task)
+    def move_to_joints(
+        self, q: Any, task: str | None = None, *, token: str | None, caller: str = ""
+    ) -> dict[str, Any]:
+        return self.call("move_to_joints", token=token, caller=caller, q=q, task=task)
 
-    def set_freedrive(self, on: bool, *, client: str) -> dict[str, Any]:
-        return self.call("freedrive", client=client, on=on)
+    def set_freedrive(self, on: bool, *, token: str | None, caller: str = "") -> dict[str, Any]:
+        return self.call("freedrive", token=token, caller=caller, on=on)
 
-    def apply_action(self, delta: Any, *, client: str) -> dict[str, Any]:
-        return self.call("action", client=client, delta=delta)
+    def apply_action(self, delta: Any, *, token: str | None, caller: str = "") -> dict[str, Any]:
+        return self.call("action", token=token, caller=caller, delta=delta)
 
-    def set_desired_pose(self, pos: Any, quat: Any, *, client: str) -> dict[str, Any]:
-        return self.call("pose", client=client, pos=pos, quat=quat)
+    def set_desired_pose(
+        self, pos: Any, quat: Any, *, token: str | None, caller: str = ""
+    ) -> dict[str, Any]:
+        return self.call("pose", token=token, caller=caller, pos=pos, quat=quat)
 
-    def set_hand_target(self, pos: Any, quat: Any = None, *, client: str) -> dict[str, Any]:
-        return self.call("hand_target", client=client, pos=pos, quat=quat)
+    def set_hand_target(
+        self, pos: Any, quat: Any = None, *, token: str | None, caller: str = ""
+    ) -> dict[str, Any]:
+        return self.call("hand_target", token=token, caller=caller, pos=pos, quat=quat)
 
-    def set_sts_mode(self, mode: str, *, client: str) -> dict[str, Any]:
-        return self.call("sts_mode", client=client, mode=mode)
+    def set_sts_mode(self, mode: str, *, token: str | None, caller: str = "") -> dict[str, Any]:
+        return self.call("sts_mode", token=token, caller=caller, mode=mode)
 
-    def recover(self, *, client: str) -> dict[str, Any]:
-        return self.call("recover", client=client)
+    def recover(self, *, token: str | None, caller: str = "") -> dict[str, Any]:
+        return self.call("recover", token=token, caller=caller)
 
-    def start_recording(self, *, client: str, **begin_kwargs: Any) -> st.Episode:
-        return self.call("start_recording", client=client, **begin_kwargs)
+    def start_recording(
+        self, *, token: str | None, caller: str = "", **begin_kwargs: Any
+    ) -> st.Episode:
+        return self.call("start_recording", token=token, caller=caller, **begin_kwargs)
 
-    def stop_recording(self, *, client: str, **finish_kwargs: Any) -> st.Episode:
-        return self.call("stop_recording", client=client, **finish_kwargs)
+    def stop_recording(
+        self, *, token: str | None, caller: str = "", **finish_kwargs: Any
+    ) -> st.Episode:
+        return self.call("stop_recording", token=token, caller=caller, **finish_kwargs)
 
-    def abort_recording(self, reason: str, *, client: str) -> st.Episode:
-        return self.call("abort_recording", client=client, reason=reason)
+    def abort_recording(self, reason: str, *, token: str | None, caller: str = "") -> st.Episode:
+        return self.call("abort_recording", token=token, caller=caller, reason=reason)
 
     # ------------------------------------------------------------ programs and hooks
     def run_program(
         self,
         fn: Callable[..., Any],
         *args: Any,
-        client: str,
+        token: str | None,
         name: str | None = None,
+        caller: str = "",
         **kwargs: Any,
     ) -> ProgramHandle:
-        """Start ``fn(robot, ctx, *args, **kwargs)`` in the rig thread under ``client``'s
-        lease (see :mod:`backend.rig.programs`); returns once it started."""
-        handle = ProgramHandle(str(name or getattr(fn, "__name__", "program")), client)
-        self.call("start_program", client=client, handle=handle, fn=fn, args=args, kwargs=kwargs)
+        """Start ``fn(robot, ctx, *args, **kwargs)`` in the rig thread under the lease whose
+        ``token`` the caller presents (see :mod:`backend.rig.programs`); returns once it
+        started. The handle's ``client_id`` is the holder's id."""
+        handle = ProgramHandle(str(name or getattr(fn, "__name__", "program")), caller)
+        self.call(
+            "start_program",
+            token=token,
+            caller=caller,
+            handle=handle,
+            fn=fn,
+            args=args,
+            kwargs=kwargs,
+        )
         self._runs[handle.id] = handle
         while len(self._runs) > 50:  # keep the latest runs for their results
             self._runs.pop(next(iter(self._runs)))

@@ -86,6 +86,7 @@ class Snapshot:
     program: dict[str, Any] | None
     realtime: bool
     tick_ms: float
+    resets: int = 0  # scene resets so far (a view follows a reset even to the same task)
     _encoded: dict[tuple[str, str], bytes] = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -123,6 +124,7 @@ class Snapshot:
             "truth": to_jsonable(self.truth),
             "task": self.task,
             "seed": self.seed,
+            "resets": self.resets,
             "fault": self.fault,
             "lease": self.lease,
             "recording": self.recording,

@@ -4,7 +4,8 @@ and the 10 Hz UI loop.
 Threads: viser runs its own server thread and a pool for callbacks; callbacks only queue
 requests (rig commands, programs) or touch the store. :class:`UiApp` runs one loop
 thread that, every 0.1 s, takes the rig's latest snapshot and updates every view inside
-one ``server.atomic()`` block: the live panel, the 3-D arm, and each tab's panels; it
+one ``server.atomic()`` block: the live panel, the 3-D arm, each tab's own hand handle
+(:mod:`studio.ui.hand`) and each tab's panels; it
 also renews the lease of tabs that hold control (the deadman heartbeat). The time the
 loop spends per tick (ms) is kept in :attr:`UiApp.tick_ms` (last), :meth:`tick_stats`
 (mean / p95 / max over the last 300 ticks) and logged every 30 s.
@@ -63,7 +64,6 @@ class UiApp:
         self.ticks = 0
         self.arm: Any = None  # ArmView, or None without the MJCF
         self.live: Any = None  # LivePanel
-        self.hand: Any = None  # the hand-target transform controls
         #: where the answers of queued rig commands are handled (never in the rig thread)
         self.executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="ui-answers")
 
@@ -85,15 +85,6 @@ class UiApp:
         except Exception:  # no MJCF (e.g. a trimmed install): frames only
             log.exception("could not build the 3-D arm; showing the tool frame only")
             self.arm = None
-        snap = self.rig.latest
-        self.hand = self.server.scene.add_transform_controls(
-            "/hand_target",
-            scale=0.12,
-            disable_rotations=True,
-            position=tuple(snap.tool_pos),
-            wxyz=tuple(snap.tool_quat),
-        )
-        self.hand.on_update(self._on_hand)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
         self._thread = threading.Thread(target=self._loop, name="ui-loop", daemon=True)
@@ -132,19 +123,12 @@ class UiApp:
         if session is not None:
             session.release_control()
 
-    def _on_hand(self, event: Any) -> None:
-        if event.client is None:
-            return
-        session = self.sessions.get(event.client.client_id)
-        teach = session.panels.get("teach") if session is not None else None
-        on_drag = getattr(teach, "on_drag", None)
-        if on_drag is not None:
-            on_drag()
-
     def _build_session(self, session: Session) -> None:
         from studio.ui.control import ControlBar
+        from studio.ui.hand import HandHandle
 
         gui = session.gui
+        session.hand = HandHandle(session)  # this tab's own handle (see studio.ui.hand)
         session.panels["control"] = ControlBar(session)
         tabs = gui.add_tab_group()
         for label, icon, spec in PANELS:
@@ -206,6 +190,8 @@ class UiApp:
                     (snap.tool_pos, snap.tool_quat), (snap.desired_pos, snap.desired_quat)
                 )
             for session in sessions:
+                if session.hand is not None:
+                    session.hand.tick(snap)
                 session.tick(snap)
         self.tick_ms = 1000.0 * (time.perf_counter() - t0)
         self._times.append(self.tick_ms)
@@ -225,6 +211,9 @@ class UiApp:
 
 
 def _door(snap: Any) -> tuple[str | None, float | None]:
+    """The task's door and its angle (rad) from the twin's truth; (None, None) without a
+    task (e.g. the calibration set-up): every door is then drawn closed, as the twin's
+    resets leave the doors that are not the task's."""
     from sim.tasks import TASKS
 
     if snap.truth is None or snap.task not in TASKS:

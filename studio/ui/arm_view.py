@@ -116,11 +116,14 @@ class ArmView:
 
     def update(self, q: np.ndarray, door: str | None, door_angle: float | None) -> int:
         """Pose the model (q (7,) rad; door angle rad) and move the bodies that moved;
-        returns how many scene nodes were updated."""
+        returns how many scene nodes were updated. Doors other than ``door`` are drawn
+        closed (the twin's resets close every door that is not the task's; the truth
+        carries the task door's angle only), so a reset to another task never leaves
+        the previous task's door drawn open."""
         d = self.data
         d.qpos[self._arm_qadr] = q[:7]
-        if door in self._door_qadr and door_angle is not None:
-            d.qpos[self._door_qadr[door]] = door_angle
+        for name, adr in self._door_qadr.items():
+            d.qpos[adr] = door_angle if name == door and door_angle is not None else 0.0
         self._mj.mj_kinematics(self.model, d)
         moved = 0
         for b, handle in self._bodies.items():

@@ -83,15 +83,15 @@ def measure(config: BenchUiConfig) -> dict[str, object]:
                     page.goto(service.url)
                     page.get_by_role("button", name="Take control").first.wait_for(timeout=60_000)
             rig = studio.rig
-            rig.lease.acquire("bench")
+            token = rig.lease.acquire("bench").token
             handle = rig.run_program(
-                scripted_teach_program, "FlatHandleOpen", 0, client="bench", name="teach"
+                scripted_teach_program, "FlatHandleOpen", 0, token=token, name="teach"
             )
             overruns0, ticks0 = rig.overruns, app.ticks
             app._times.clear()
             t0 = time.monotonic()
             while time.monotonic() - t0 < config.seconds:
-                rig.lease.renew("bench")
+                rig.lease.renew(token)
                 time.sleep(0.2)
             elapsed = time.monotonic() - t0
             stats = app.tick_stats()

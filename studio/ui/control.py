@@ -43,7 +43,7 @@ class ControlBar:
 
     def tick(self, snap: Snapshot) -> None:
         holder = (snap.lease or {}).get("holder")
-        mine = holder == self.session.client_id
+        mine = self.session.holds_control  # by token: another tab's label proves nothing
         key = (mine, holder, snap.program is not None, snap.fault is not None)
         if key == self._last:
             return

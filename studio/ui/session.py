@@ -1,9 +1,11 @@
 """One browser tab's view of the studio: its client id, lease, notifications, commands.
 
 Every browser tab (viser client) gets a :class:`Session`. It names the tab to the rig
-(``ui-<viser client id>``), holds the control lease when the operator pressed "Take
-control" (the UI loop renews it every tick as the heartbeat), and turns rig commands into
-queued requests: :meth:`Session.command` only submits to the rig's queue and reports an
+(``ui-<viser client id>``, a label every browser sees), keeps the lease *token* it got
+when the operator pressed "Take control" (the secret that proves control; it never
+leaves the server and no other tab can present it; the UI loop renews the lease with it
+every tick as the heartbeat), and turns rig commands into queued requests that carry
+the token: :meth:`Session.command` only submits to the rig's queue and reports an
 error as a notification when the rig answers, so a viser callback never waits on the arm.
 
 Panels hang off the session (``session.panels``) and get :meth:`tick` calls from the UI
@@ -39,6 +41,8 @@ class Session:
         self.client = client
         self.client_id = f"ui-{client.client_id}"
         self.wants_control = False
+        self.token: str | None = None  # this tab's lease token while it holds control
+        self.hand: Any = None  # this tab's own hand handle (studio.ui.hand.HandHandle)
         self.panels: dict[str, Panel] = {}
         self._lock = threading.Lock()
 
@@ -75,49 +79,55 @@ class Session:
     # ------------------------------------------------------------ lease
     def take_control(self) -> bool:
         try:
-            self.rig.lease.acquire(self.client_id)
+            grant = self.rig.lease.acquire(self.client_id, self.token)
         except Exception as exc:
             self.error(exc, "Control not taken")
             return False
+        self.token = grant.token
         self.wants_control = True
         self.notify("Control", "You hold the control lease; other browsers watch.")
         return True
 
     def release_control(self) -> None:
         self.wants_control = False
-        if self.rig.lease.holds(self.client_id):
+        token, self.token = self.token, None
+        if self.rig.lease.holds(token):
             try:
-                self.rig.lease.release(self.client_id)
+                self.rig.lease.release(token)
             except Exception as exc:
                 self.error(exc, "Release failed")
 
     @property
     def holds_control(self) -> bool:
-        return self.rig.lease.holds(self.client_id)
+        return self.rig.lease.holds(self.token)
 
     def heartbeat(self) -> None:
         """Renew the lease while this tab wants it (called by the UI loop each tick)."""
         if not self.wants_control:
             return
-        if not self.rig.lease.holds(self.client_id):
+        if not self.rig.lease.holds(self.token):
             self.wants_control = False
+            self.token = None
             self.notify("Control lost", "The control lease expired or was taken.", error=True)
             return
         try:
-            self.rig.lease.renew(self.client_id)
+            self.rig.lease.renew(self.token)
         except Exception:
             self.wants_control = False
 
     def require_control(self, what: str) -> bool:
-        """True if this tab holds the lease; otherwise a notification saying who does."""
+        """True if this tab holds the lease; otherwise a notification saying who does
+        (and a log line: a refused operator command)."""
         if self.holds_control:
             return True
         holder = self.rig.lease.info().holder
         who = f"{holder!r} holds it" if holder else "nobody holds it"
-        self.error(
+        log.warning("refused %s from %s: not the lease holder (%s)", what, self.client_id, who)
+        self.notify(
+            "Not in control",
             f"this browser may not {what}: it does not hold the control lease ({who}); "
             "press 'Take control' first",
-            "Not in control",
+            error=True,
         )
         return False
 
@@ -147,7 +157,7 @@ class Session:
     ) -> Future | None:
         """Queue rig command ``name`` under this tab's id; errors become notifications."""
         try:
-            fut = self.rig.submit(name, client=self.client_id, **kwargs)
+            fut = self.rig.submit(name, token=self.token, caller=self.client_id, **kwargs)
         except Exception as exc:
             self.error(exc, title or name)
             return None
@@ -171,7 +181,9 @@ class Session:
     def run_program(self, fn: Callable[..., Any], *args: Any, name: str, **kwargs: Any):
         """Start a rig program under this tab's lease; None (and a notification) if refused."""
         try:
-            return self.rig.run_program(fn, *args, client=self.client_id, name=name, **kwargs)
+            return self.rig.run_program(
+                fn, *args, token=self.token, caller=self.client_id, name=name, **kwargs
+            )
         except Exception as exc:
             self.error(exc, f"{name} not started")
             return None

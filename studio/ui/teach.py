@@ -10,7 +10,6 @@ Recording is :func:`backend.workflows.teach.teach_program` run as a rig program.
 from __future__ import annotations
 
 import threading
-import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -34,7 +33,7 @@ class TeachPanel:
             "tool moved 5 mm."
         )
         self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
-        self.seed = gui.add_number("Seed", 0, step=1)
+        self.seed = forms.integer_field(gui, "Seed", 0, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.reset = gui.add_button("Reset task", icon=None)
         with gui.add_folder("Freedrive and hand"):
@@ -50,11 +49,11 @@ class TeachPanel:
         )
         self.discard = gui.add_button("Discard last demo", color="gray", disabled=True)
         self.result = gui.add_markdown("")
+        self.drag_note = gui.add_markdown("")
         self._stop = threading.Event()
         self._handle = None
         self._last_episode: int | None = None
         self._shown: bool | None = None
-        self._last_drag_error = 0.0
         self.reset.on_click(lambda _: self._reset())
         self.fd_on.on_click(lambda _: self._freedrive(True))
         self.fd_off.on_click(lambda _: self._freedrive(False))
@@ -68,7 +67,7 @@ class TeachPanel:
     # ------------------------------------------------------------ form
     def _form(self) -> tuple[str, int]:
         task = forms.task_name(self.task.value)
-        seed = forms.whole_number("Seed", self.seed.value, 0)
+        seed = forms.whole_number("Seed", self.seed.value, 0, forms.MAX_SEED)
         return task, seed
 
     def _reset(self) -> None:
@@ -93,38 +92,33 @@ class TeachPanel:
 
     def _let_go(self) -> None:
         if self.session.require_control("move the hand"):
+            self.handle_to_tool()
             self.session.command("hand_target", pos=None, title="Hand")
 
     def handle_to_tool(self) -> None:
-        hand = self.session.app.hand
-        snap = self.session.rig.latest
-        if hand is not None:
-            hand.position = tuple(snap.tool_pos)
-            hand.wxyz = tuple(snap.tool_quat)
+        if self.session.hand is not None:
+            self.session.hand.to_tool()
 
     # ------------------------------------------------------------ the handle
     def hand_target(self, _snap: Any) -> tuple[np.ndarray, np.ndarray] | None:
-        """The teach program's ``hand``: the handle's pose (read in the rig thread)."""
-        hand = self.session.app.hand
-        if hand is None:
-            return None
-        return np.asarray(hand.position, float), np.asarray(hand.wxyz, float)
+        """The teach program's ``hand``: this tab's handle pose (read in the rig thread)."""
+        hand = self.session.hand
+        return None if hand is None else hand.pose
 
     def on_drag(self) -> None:
-        """This tab dragged the handle (the app routes the handle's updates here)."""
+        """The lease holder dragged this tab's handle (see :mod:`studio.ui.hand`)."""
         s = self.session
-        if not s.holds_control:
-            now = time.monotonic()
-            if now - self._last_drag_error > 3.0:
-                self._last_drag_error = now
-                s.require_control("move the hand")
-            return
-        if s.rig.program is not None:
+        if s.rig.program is not None or s.hand is None:
             return  # the teach program reads the handle itself
-        hand = s.app.hand
-        if hand is None:
-            return
-        s.command("hand_target", pos=list(hand.position), quat=list(hand.wxyz), title="Hand")
+        pos, quat = s.hand.pose
+        s.command("hand_target", pos=pos.tolist(), quat=quat.tolist(), title="Hand")
+
+    def drag_refused(self, count: int) -> None:
+        """A drag in this tab, which does not hold the lease, moved nothing."""
+        self.drag_note.content = (
+            f"**Drag refused** ({count}): this browser does not hold control; "
+            "the handle went back to the tool and the arm did not move."
+        )
 
     # ------------------------------------------------------------ recording
     def _record(self, scripted: bool) -> None:

@@ -28,7 +28,42 @@ class Served:
         return self.server.url
 
     def as_client(self, client_id: str) -> dict[str, str]:
+        """Headers of ``client_id``; its lease token is added by :class:`LeaseTokens`."""
         return {"X-Client-Id": client_id}
+
+
+class LeaseTokens:
+    """httpx event hooks that make a client keep its lease tokens, as a well-behaved
+    caller does: the token ``POST /rig/lease`` returns is remembered for that response's
+    ``X-Client-Id`` and sent as ``X-Lease-Token`` with that id's later requests (unless a
+    request sets its own). A request without ``X-Client-Id`` or with another id gets no
+    token: copying the holder's id is *not* enough (see test_api_rig)."""
+
+    def __init__(self) -> None:
+        self.tokens: dict[str, str] = {}
+
+    def install(self, http: httpx.Client) -> httpx.Client:
+        http.event_hooks["request"].append(self._request)
+        http.event_hooks["response"].append(self._response)
+        return http
+
+    def _request(self, request: httpx.Request) -> None:
+        who = request.headers.get("X-Client-Id")
+        if who in self.tokens and "X-Lease-Token" not in request.headers:
+            request.headers["X-Lease-Token"] = self.tokens[who]
+
+    def _response(self, response: httpx.Response) -> None:
+        req = response.request
+        if req.url.path != "/rig/lease" or response.status_code != 200:
+            return
+        who = req.headers.get("X-Client-Id", "")
+        if req.method == "POST":
+            response.read()
+            self.tokens[who] = response.json()["token"]
+        elif req.method == "DELETE":
+            self.tokens = {
+                k: v for k, v in self.tokens.items() if v != req.headers.get("X-Lease-Token")
+            }
 
 
 @contextlib.contextmanager
@@ -39,17 +74,21 @@ def served(
     api: ApiSettings | None = None,
     token: str | None = None,
     programs: dict[str, Any] | None = None,
+    job_launchers: dict[str, Any] | None = None,
     **rig: Any,
 ) -> Iterator[Served]:
     """robot: ``fake`` (tests.fakes.FakePanda) or ``twin`` (rendering)."""
     factory = FakePanda if robot == "fake" else None
     settings = StudioSettings(data_dir=data_dir, robot="twin", rig=RigConfig(**rig))
-    studio = Studio(settings, robot_factory=factory, programs=programs).start()
+    studio = Studio(
+        settings, robot_factory=factory, programs=programs, job_launchers=job_launchers
+    ).start()
     try:
         server = ServerThread(studio, api or ApiSettings(port=0)).start()
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         try:
             with httpx.Client(base_url=server.url, headers=headers, timeout=30) as http:
+                LeaseTokens().install(http)
                 yield Served(studio, server, http)
         finally:
             server.stop()

@@ -4,9 +4,11 @@ between two clients, the deadman, and refused commands that change nothing."""
 from __future__ import annotations
 
 import json
+import logging
 import time
 from collections.abc import Iterator
 
+import httpx
 import pytest
 from api_helpers import Served, served
 from websockets.sync.client import connect
@@ -58,6 +60,41 @@ def test_two_clients_are_serialised_by_the_lease(s: Served, alice: None) -> None
     assert s.http.post("/rig/lease", headers=B).json()["holder"] == "bob"
     assert s.http.post("/rig/action", json={"delta": [0] * 6}, headers=B).status_code == 200
     assert s.http.delete("/rig/lease", headers=B).status_code == 200
+
+
+def test_copying_the_holders_client_id_is_refused_and_changes_nothing(
+    s: Served, alice: None, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The id every browser is shown is a label: without alice's token a caller that
+    sends ``X-Client-Id: alice`` gets 423 for every motion route, cannot take, renew or
+    release the lease, and the refusals are logged."""
+    caplog.set_level(logging.WARNING, logger="backend.rig.lease")
+    before = s.http.get("/rig/state", params={"fresh": True}).json()
+    with httpx.Client(base_url=s.url, timeout=30) as copier:  # knows the id, not the token
+        for path, body in (
+            ("/rig/reset", {"task": "GlassKnobClose", "seed": 4}),
+            ("/rig/action", {"delta": [0, 0, -0.005, 0, 0, 0]}),
+            ("/rig/freedrive", {"on": True}),
+            ("/rig/hand-target", {"pos": [0.4, 0.0, 0.4]}),
+            ("/rig/recording", {"kind": "raw", "task": "GlassKnobClose"}),
+            ("/rig/lease/renew", None),
+        ):
+            for token in (None, "alice", "x" * 32):
+                h = {"X-Client-Id": "alice"} | ({"X-Lease-Token": token} if token else {})
+                r = copier.post(path, json=body, headers=h)
+                assert r.status_code == 423, (path, token, r.text)
+                assert r.json()["holder"] == "alice" and "token" in r.json()["detail"]
+        assert copier.post("/rig/lease", headers={"X-Client-Id": "alice"}).status_code == 423
+        assert copier.delete("/rig/lease", headers={"X-Client-Id": "alice"}).status_code == 423
+    after = s.http.get("/rig/state", params={"fresh": True}).json()
+    for key in ("task", "seed", "resets", "freedrive", "recording"):
+        assert after[key] == before[key], key
+    assert after["desired_pos"] == pytest.approx(before["desired_pos"], abs=1e-9)
+    assert after["lease"]["holder"] == "alice" and "token" not in after["lease"]
+    assert "reset the scene" in caplog.text and "'alice'" in caplog.text
+    # the real alice, with the token she was given, still commands the rig
+    r = s.http.post("/rig/reset", json={"task": "GlassKnobClose", "seed": 4}, headers=A)
+    assert r.status_code == 200, r.text
 
 
 def test_deadman_stops_freedrive_when_the_holder_goes_quiet(s: Served) -> None:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+from api_helpers import LeaseTokens
 
 from backend import store as st
 
@@ -46,7 +47,7 @@ class ServeProcess:
             if self.proc.poll() is not None or time.monotonic() > end:
                 raise RuntimeError(f"serve did not come up: {self.proc.stderr.read()}")
             time.sleep(0.1)
-        self.http = httpx.Client(base_url=self.url, timeout=30)
+        self.http = LeaseTokens().install(httpx.Client(base_url=self.url, timeout=30))
 
     def wait_steps(self, n: int) -> None:
         end = time.monotonic() + 20

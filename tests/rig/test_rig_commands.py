@@ -16,11 +16,12 @@ from sim.errors import UnknownTaskError
 
 @pytest.fixture
 def holder(twin_rig: Rig):
-    twin_rig.lease.acquire("op")
-    twin_rig.reset("FlatHandleOpen", 1, client="op")
-    yield "op"
-    if twin_rig.lease.holds("op"):
-        twin_rig.lease.release("op")
+    """The holder's lease token."""
+    token = twin_rig.lease.acquire("op").token
+    twin_rig.reset("FlatHandleOpen", 1, token=token)
+    yield token
+    if twin_rig.lease.holds(token):
+        twin_rig.lease.release(token)
 
 
 def test_snapshot_has_images_pose_and_tactile_wrench(twin_rig: Rig, holder: str) -> None:
@@ -36,10 +37,10 @@ def test_snapshot_has_images_pose_and_tactile_wrench(twin_rig: Rig, holder: str)
 
 
 def test_visual_mode_has_no_wrench_and_tactile_rereferences(twin_rig: Rig, holder: str) -> None:
-    twin_rig.set_sts_mode("visual", client=holder)
+    twin_rig.set_sts_mode("visual", token=holder)
     snap = twin_rig.wait_ticks(2)
     assert snap.sts_mode == "visual" and snap.wrench is None and not snap.contact
-    twin_rig.set_sts_mode("tactile", client=holder)
+    twin_rig.set_sts_mode("tactile", token=holder)
     snap = twin_rig.wait_ticks(3)
     assert snap.sts_mode == "tactile" and snap.sts_reference
     assert np.allclose(snap.wrench, 0.0, atol=1e-6)  # fresh reference, nothing touching
@@ -47,22 +48,22 @@ def test_visual_mode_has_no_wrench_and_tactile_rereferences(twin_rig: Rig, holde
 
 def test_action_moves_the_desired_pose_in_the_tool_frame(twin_rig: Rig, holder: str) -> None:
     before = twin_rig.latest.desired_pos.copy()
-    out = twin_rig.apply_action([0.0, 0.0, -0.01, 0.0, 0.0, 0.0], client=holder)
+    out = twin_rig.apply_action([0.0, 0.0, -0.01, 0.0, 0.0, 0.0], token=holder)
     assert out["applied"] == [0.0, 0.0, -0.01, 0.0, 0.0, 0.0]
     assert math.isclose(np.linalg.norm(np.array(out["desired_pos"]) - before), 0.01, rel_tol=1e-6)
 
 
 def test_second_client_is_refused_naming_the_holder(twin_rig: Rig, holder: str) -> None:
     with pytest.raises(LeaseHeld, match="'op'"):
-        twin_rig.apply_action([0.0] * 6, client="intruder")
+        twin_rig.apply_action([0.0] * 6, token="intruder")
     with pytest.raises(LeaseHeld, match="'op'"):
         twin_rig.lease.acquire("intruder")
     twin_rig.lease.release(holder)
     with pytest.raises(LeaseRequired, match="acquire"):
-        twin_rig.apply_action([0.0] * 6, client="intruder")
-    twin_rig.lease.acquire("intruder")
-    twin_rig.apply_action([0.0] * 6, client="intruder")
-    twin_rig.lease.release("intruder")
+        twin_rig.apply_action([0.0] * 6, token=holder)  # a released token is void
+    intruder = twin_rig.lease.acquire("intruder").token
+    twin_rig.apply_action([0.0] * 6, token=intruder)
+    twin_rig.lease.release(intruder)
 
 
 @pytest.mark.parametrize(
@@ -83,7 +84,7 @@ def test_unsafe_commands_are_refused_and_change_nothing(
 ) -> None:
     before = twin_rig.robot_state()
     with pytest.raises(SafetyError, match=match):
-        twin_rig.call(command, client=holder, **kwargs)
+        twin_rig.call(command, token=holder, **kwargs)
     after = twin_rig.robot_state()
     assert np.array_equal(after.desired_pos, before.desired_pos)
     assert np.array_equal(after.desired_quat, before.desired_quat)
@@ -93,12 +94,12 @@ def test_pose_jump_beyond_one_step_is_refused(twin_rig: Rig, holder: str) -> Non
     snap = twin_rig.latest
     far = (snap.desired_pos + np.array([0.0, 0.0, 0.08])).tolist()
     with pytest.raises(SafetyError, match="per command"):
-        twin_rig.set_desired_pose(far, snap.desired_quat.tolist(), client=holder)
+        twin_rig.set_desired_pose(far, snap.desired_quat.tolist(), token=holder)
     near = (snap.desired_pos + np.array([0.0, 0.0, 0.02])).tolist()
-    out = twin_rig.set_desired_pose(near, snap.desired_quat.tolist(), client=holder)
+    out = twin_rig.set_desired_pose(near, snap.desired_quat.tolist(), token=holder)
     assert np.allclose(out["desired_pos"], near)
 
 
 def test_unknown_task_lists_the_valid_ones(twin_rig: Rig, holder: str) -> None:
     with pytest.raises(UnknownTaskError, match="FlatHandleOpen"):
-        twin_rig.reset("OpenTheFridge", 0, client=holder)
+        twin_rig.reset("OpenTheFridge", 0, token=holder)

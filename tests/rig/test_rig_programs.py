@@ -26,8 +26,8 @@ def press(robot, ctx, steps: int, fail_at: int | None = None):
 
 
 def test_program_records_one_step_per_period(fake_rig: Rig, store: st.Store) -> None:
-    fake_rig.lease.acquire("op")
-    handle = fake_rig.run_program(press, 6, client="op", name="press")
+    op = fake_rig.lease.acquire("op").token
+    handle = fake_rig.run_program(press, 6, token=op, name="press")
     episode_id = handle.wait(10)
     assert handle.status == "succeeded" and handle.progress == 1.0
     ep = st.get_episode(store, episode_id=episode_id)
@@ -41,8 +41,8 @@ def test_program_records_one_step_per_period(fake_rig: Rig, store: st.Store) -> 
 
 
 def test_failing_program_aborts_its_episode(fake_rig: Rig, store: st.Store) -> None:
-    fake_rig.lease.acquire("op")
-    handle = fake_rig.run_program(press, 10, fail_at=3, client="op")
+    op = fake_rig.lease.acquire("op").token
+    handle = fake_rig.run_program(press, 10, fail_at=3, token=op)
     with pytest.raises(RuntimeError, match="lost the handle"):
         handle.wait(10)
     ep = st.list_episodes(store).items[0]
@@ -60,14 +60,14 @@ def test_cancel_runs_finally_and_aborts(fake_rig: Rig, store: st.Store) -> None:
         finally:
             cleaned.set()
 
-    fake_rig.lease.acquire("op")
-    handle = fake_rig.run_program(forever, client="op")
+    op = fake_rig.lease.acquire("op").token
+    handle = fake_rig.run_program(forever, token=op)
     fake_rig.wait_ticks(3)
     with pytest.raises(ProgramBusy):
-        fake_rig.run_program(forever, client="op")
+        fake_rig.run_program(forever, token=op)
     with pytest.raises(ProgramBusy):
-        fake_rig.apply_action([0.0] * 6, client="op")  # the program owns the arm
-    fake_rig.set_sts_mode("visual", client="op")  # the operator may still switch modes
+        fake_rig.apply_action([0.0] * 6, token=op)  # the program owns the arm
+    fake_rig.set_sts_mode("visual", token=op)  # the operator may still switch modes
     handle.cancel("operator pressed stop")
     with pytest.raises(ProgramCancelled, match="operator pressed stop"):
         handle.wait(5)
@@ -81,9 +81,9 @@ def test_losing_the_lease_cancels_the_program(fake_rig: Rig) -> None:
         while True:
             yield
 
-    fake_rig.lease.acquire("op")
-    handle = fake_rig.run_program(idle, client="op")
-    fake_rig.lease.release("op")
+    op = fake_rig.lease.acquire("op").token
+    handle = fake_rig.run_program(idle, token=op)
+    fake_rig.lease.release(op)
     with pytest.raises(ProgramCancelled, match="lease"):
         handle.wait(5)
 

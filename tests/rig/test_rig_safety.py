@@ -37,10 +37,10 @@ def test_deadman_stops_motion_and_aborts_the_recording(
     quick_lease_rig: Rig, fake: FakePanda, store: st.Store
 ) -> None:
     fake_rig = quick_lease_rig
-    fake_rig.lease.acquire("op")
-    fake_rig.reset("FlatHandleOpen", 0, client="op")
-    fake_rig.set_freedrive(True, client="op")
-    ep = fake_rig.start_recording(client="op", kind="raw")
+    op = fake_rig.lease.acquire("op").token
+    fake_rig.reset("FlatHandleOpen", 0, token=op)
+    fake_rig.set_freedrive(True, token=op)
+    ep = fake_rig.start_recording(token=op, kind="raw")
     assert fake_rig.wait_ticks(3).freedrive
     # the operator's browser goes away: no heartbeat for longer than the 0.5 s lease
     _wait(lambda: fake_rig.latest.lease["holder"] is None)
@@ -50,24 +50,24 @@ def test_deadman_stops_motion_and_aborts_the_recording(
     assert aborted.status == "aborted" and "deadman" in aborted.abort_reason
     assert aborted.step_count >= 3  # what was recorded is kept for review
     with pytest.raises(LeaseRequired):
-        fake_rig.set_freedrive(True, client="op")
+        fake_rig.set_freedrive(True, token=op)
 
 
 def test_heartbeat_keeps_the_lease(quick_lease_rig: Rig) -> None:
     fake_rig = quick_lease_rig
-    fake_rig.lease.acquire("op")
+    op = fake_rig.lease.acquire("op").token
     for _ in range(8):  # 0.8 s, longer than the 0.5 s lease
         time.sleep(0.1)
-        fake_rig.lease.renew("op")
-    assert fake_rig.lease.holds("op")
+        fake_rig.lease.renew(op)
+    assert fake_rig.lease.holds(op)
 
 
 @pytest.mark.parametrize("raised", [False, True], ids=["reported", "raised"])
 def test_fault_aborts_episode_and_needs_recovery(
     fake_rig: Rig, fake: FakePanda, store: st.Store, raised: bool
 ) -> None:
-    fake_rig.lease.acquire("op")
-    ep = fake_rig.start_recording(client="op", kind="raw", task="GlassKnobOpen")
+    op = fake_rig.lease.acquire("op").token
+    ep = fake_rig.start_recording(token=op, kind="raw", task="GlassKnobOpen")
     fake_rig.wait_ticks(2)
     fake.inject_fault("cartesian reflex", raise_on_step=raised)
     _wait(lambda: fake_rig.latest.fault is not None)
@@ -75,27 +75,27 @@ def test_fault_aborts_episode_and_needs_recovery(
     row = st.get_episode(store, episode_id=ep.id)
     assert row.status == "aborted" and "cartesian reflex" in row.abort_reason
     with pytest.raises(RigFaulted, match="recover"):
-        fake_rig.apply_action([0.0] * 6, client="op")
-    assert fake_rig.recover(client="op")["recovered"]
+        fake_rig.apply_action([0.0] * 6, token=op)
+    assert fake_rig.recover(token=op)["recovered"]
     fake_rig.wait_ticks(2)
     assert fake_rig.latest.fault is None
-    fake_rig.apply_action([0.01, 0, 0, 0, 0, 0], client="op")
+    fake_rig.apply_action([0.01, 0, 0, 0, 0, 0], token=op)
 
 
 def test_leaving_the_workspace_box_faults_until_back_inside(fake_rig: Rig, fake: FakePanda) -> None:
-    fake_rig.lease.acquire("op")
-    fake_rig.set_freedrive(True, client="op")
+    op = fake_rig.lease.acquire("op").token
+    fake_rig.set_freedrive(True, token=op)
     fake.push(np.array([0.0, 0.0, -0.3]))  # pushed by hand below the box (z < 0.23 m)
     _wait(lambda: fake_rig.latest.fault is not None)
     assert "workspace box" in fake_rig.latest.fault["reason"]
     assert not fake_rig.latest.freedrive  # the arm holds
-    fake_rig.recover(client="op")
+    fake_rig.recover(token=op)
     fake_rig.wait_ticks(3)
     assert fake_rig.latest.fault is None  # outside, but monitoring waits until back inside
     with pytest.raises(SafetyError, match="workspace box"):
-        fake_rig.apply_action([0.0, 0.0, 0.01, 0, 0, 0], client="op")  # tool +z: down, further out
-    fake_rig.apply_action([0.0, 0.0, -0.01, 0, 0, 0], client="op")  # up, back toward the box
-    fake_rig.set_freedrive(True, client="op")  # the operator guides it back by hand
+        fake_rig.apply_action([0.0, 0.0, 0.01, 0, 0, 0], token=op)  # tool +z: down, further out
+    fake_rig.apply_action([0.0, 0.0, -0.01, 0, 0, 0], token=op)  # up, back toward the box
+    fake_rig.set_freedrive(True, token=op)  # the operator guides it back by hand
     fake.push(np.array([0.0, 0.0, 0.3]))
     fake_rig.wait_ticks(3)
     assert fake_rig.latest.fault is None

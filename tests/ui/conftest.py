@@ -77,7 +77,7 @@ def ui_studio(tmp_path_factory):
         rig=RigConfig(realtime=True, speed=6.0, lease_ttl_s=5.0),
     )
     try:  # the real job launchers (subprocesses), as sts-studio serve offers them
-        from backend.jobs.launchers import JOB_LAUNCHERS
+        from studio.job_checks import JOB_LAUNCHERS
     except ImportError:
         JOB_LAUNCHERS = {}
     studio = Studio(settings, job_launchers=JOB_LAUNCHERS).start()
@@ -116,8 +116,5 @@ def open_page(chromium, ui_studio):
     yield make
     for ctx in contexts:
         ctx.close()
-    rig = ui_studio[0].rig
-    holder = rig.lease.info().holder
-    if holder is not None:  # leave the next test a free lease
-        with contextlib.suppress(Exception):
-            rig.lease.release(holder)
+    with contextlib.suppress(Exception):  # leave the next test a free lease
+        ui_studio[0].rig.lease.revoke("the test ended")

@@ -14,16 +14,16 @@ pytestmark = pytest.mark.browser
 def _failed_rollout(rig, store) -> int:
     """A rollout recorded on the rig by an API-style client, judged a failure."""
     client = "test-evaluator"
-    rig.lease.acquire(client)
+    token = rig.lease.acquire(client).token
     try:
-        rig.reset("GlassKnobOpen", 3, client=client)
-        ep = rig.start_recording(client=client, kind="rollout", task="GlassKnobOpen", seed=3)
+        rig.reset("GlassKnobOpen", 3, token=token)
+        ep = rig.start_recording(token=token, kind="rollout", task="GlassKnobOpen", seed=3)
         for _ in range(8):
-            rig.apply_action(np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0]), client=client)
+            rig.apply_action(np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0]), token=token)
             rig.wait_ticks(1)
-        rig.stop_recording(client=client, outcome="failure", failure_reason="door not opened")
+        rig.stop_recording(token=token, outcome="failure", failure_reason="door not opened")
     finally:
-        rig.lease.release(client)
+        rig.lease.release(token)
     return ep.id
 
 

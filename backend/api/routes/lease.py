@@ -1,6 +1,8 @@
 """The control lease: acquire, renew (heartbeat), release, inspect.
 
-Renew at least every ``ttl_s / 2`` s; a lease not renewed for ``ttl_s`` s expires and
+Acquiring returns a secret ``token``; renew, release and every motion command must send
+it as ``X-Lease-Token``. The client id (``X-Client-Id``) is only a label: sending the
+holder's id without its token is refused (423) and logged. Renew at least every ``ttl_s / 2`` s; a lease not renewed for ``ttl_s`` s expires and
 the rig stops motion (deadman). Observing (state, stream, episodes) needs no lease.
 """
 
@@ -10,9 +12,9 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from backend.api.deps import ClientDep, RigDep
+from backend.api.deps import ClientDep, RigDep, TokenDep
 from backend.api.routes.rig import ERRORS
-from backend.api.schemas.rig import LeaseOut
+from backend.api.schemas.rig import LeaseGrantOut, LeaseOut
 
 router = APIRouter(prefix="/rig/lease", tags=["lease"])
 
@@ -22,19 +24,20 @@ def get_lease(rig: RigDep) -> Any:
     return rig.lease.info().to_dict()
 
 
-@router.post("", response_model=LeaseOut, responses=ERRORS)
-def acquire(rig: RigDep, client: ClientDep) -> Any:
-    """Take the lease (423 naming the holder if someone else has it)."""
-    return rig.lease.acquire(client).to_dict()
+@router.post("", response_model=LeaseGrantOut, responses=ERRORS)
+def acquire(rig: RigDep, client: ClientDep, token: TokenDep) -> Any:
+    """Take the free lease and get its token (423 naming the holder if it is held; with
+    the holder's token this renews and returns the same token)."""
+    return rig.lease.acquire(client, token).to_dict()
 
 
 @router.post("/renew", response_model=LeaseOut, responses=ERRORS)
-def renew(rig: RigDep, client: ClientDep) -> Any:
-    """Heartbeat."""
-    return rig.lease.renew(client).to_dict()
+def renew(rig: RigDep, token: TokenDep) -> Any:
+    """Heartbeat (X-Lease-Token)."""
+    return rig.lease.renew(token).to_dict()
 
 
 @router.delete("", response_model=LeaseOut, responses=ERRORS)
-def release(rig: RigDep, client: ClientDep) -> Any:
-    """Give the lease back; the arm holds its pose."""
-    return rig.lease.release(client).to_dict()
+def release(rig: RigDep, token: TokenDep) -> Any:
+    """Give the lease back (X-Lease-Token); the arm holds its pose."""
+    return rig.lease.release(token).to_dict()

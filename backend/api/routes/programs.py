@@ -13,7 +13,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, HTTPException, Path
 from pydantic import BaseModel, ValidationError
 
-from backend.api.deps import ClientDep, RigDep, StudioDep
+from backend.api.deps import ClientDep, RigDep, StudioDep, TokenDep
 from backend.api.routes.rig import ERRORS
 from backend.api.schemas.rig import ProgramOut
 
@@ -41,6 +41,7 @@ def start_program(
     studio: StudioDep,
     rig: RigDep,
     client: ClientDep,
+    token: TokenDep,
     name: Annotated[str, Path(max_length=64)],
     params: Annotated[dict[str, Any], Body(default_factory=dict)],
 ) -> Any:
@@ -58,5 +59,5 @@ def start_program(
             kwargs = dict(spec.params.model_validate(params))  # type: ignore[attr-defined]
         except ValidationError as exc:
             raise HTTPException(422, f"program {name!r} parameters: {exc}") from None
-    handle = rig.run_program(spec.fn, client=client, name=name, **kwargs)
+    handle = rig.run_program(spec.fn, token=token, caller=client, name=name, **kwargs)
     return handle.to_dict()

@@ -1,8 +1,9 @@
 """The live rig: state, motion commands (under the control lease), recording, programs.
 
-Motion commands need the caller (header ``X-Client-Id``) to hold the control lease
-(``POST /rig/lease``) and count as its heartbeat; without it they get 409 (nobody holds
-it) or 423 (someone else does, named in the message). Unsafe commands get 422 and
+Motion commands need the control lease's token (header ``X-Lease-Token``, returned by
+``POST /rig/lease``) and count as its heartbeat; ``X-Client-Id`` is only a label. Without
+the holder's token they get 409 (nobody holds it) or 423 (someone else does, named in the
+message), are logged, and change nothing. Unsafe commands get 422 and
 change nothing; while the rig is faulted motion gets 409 until ``POST /rig/recover``.
 """
 
@@ -13,7 +14,7 @@ from typing import Any, Literal
 from fastapi import APIRouter, HTTPException, Query
 from fastapi.responses import Response
 
-from backend.api.deps import ClientDep, RigDep
+from backend.api.deps import ClientDep, RigDep, TokenDep
 from backend.api.schemas.common import Message
 from backend.api.schemas.episodes import EpisodeOut
 from backend.api.schemas.rig import (
@@ -78,70 +79,70 @@ def get_image(
 
 
 @router.post("/reset", response_model=CommandOut, responses=ERRORS)
-def reset(body: ResetIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def reset(body: ResetIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Put the scene in the task's start state and the arm at the seeded start pose."""
-    return _out(rig.reset(body.task, body.seed, client=client))
+    return _out(rig.reset(body.task, body.seed, token=token, caller=client))
 
 
 @router.post("/joints", response_model=CommandOut, responses=ERRORS)
-def move_to_joints(body: JointsIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def move_to_joints(body: JointsIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Go to joint angles (rad), e.g. a raw demo's start, stiff and at rest."""
-    return _out(rig.move_to_joints(body.q, body.task, client=client))
+    return _out(rig.move_to_joints(body.q, body.task, token=token, caller=client))
 
 
 @router.post("/freedrive", response_model=CommandOut, responses=ERRORS)
-def freedrive(body: FreedriveIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def freedrive(body: FreedriveIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Freedrive on (limp, moved by hand) or off (stiff, holding where it is)."""
-    return _out(rig.set_freedrive(body.on, client=client))
+    return _out(rig.set_freedrive(body.on, token=token, caller=client))
 
 
 @router.post("/action", response_model=CommandOut, responses=ERRORS)
-def action(body: ActionIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def action(body: ActionIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Move the desired pose by a tool-frame delta; over the per-step caps is refused."""
-    return _out(rig.apply_action(body.delta, client=client))
+    return _out(rig.apply_action(body.delta, token=token, caller=client))
 
 
 @router.post("/pose", response_model=CommandOut, responses=ERRORS)
-def pose(body: PoseIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def pose(body: PoseIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Set the desired tool pose (inside the workspace box, within one step's caps)."""
-    return _out(rig.set_desired_pose(body.pos, body.quat, client=client))
+    return _out(rig.set_desired_pose(body.pos, body.quat, token=token, caller=client))
 
 
 @router.post("/hand-target", response_model=CommandOut, responses=ERRORS)
-def hand_target(body: HandTargetIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def hand_target(body: HandTargetIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Twin only: a simulated hand pulling the wrist toward ``pos`` (null lets go)."""
-    return _out(rig.set_hand_target(body.pos, body.quat, client=client))
+    return _out(rig.set_hand_target(body.pos, body.quat, token=token, caller=client))
 
 
 @router.post("/sts-mode", response_model=CommandOut, responses=ERRORS)
-def sts_mode(body: StsModeIn, rig: RigDep, client: ClientDep) -> CommandOut:
+def sts_mode(body: StsModeIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Switch the STS between visual and tactile; F~ re-references on a switch to tactile."""
-    return _out(rig.set_sts_mode(body.mode, client=client))
+    return _out(rig.set_sts_mode(body.mode, token=token, caller=client))
 
 
 @router.post("/recover", response_model=CommandOut, responses=ERRORS)
-def recover(rig: RigDep, client: ClientDep) -> CommandOut:
+def recover(rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Clear a fault after making the scene safe (needs the lease)."""
-    return _out(rig.recover(client=client))
+    return _out(rig.recover(token=token, caller=client))
 
 
 @router.post("/recording", response_model=EpisodeOut, status_code=201, responses=ERRORS)
-def start_recording(body: RecordingStartIn, rig: RigDep, client: ClientDep) -> Any:
+def start_recording(body: RecordingStartIn, rig: RigDep, client: ClientDep, token: TokenDep) -> Any:
     """Start recording an episode: one step per control period until stopped."""
-    return rig.start_recording(client=client, **body.model_dump()).to_dict()
+    return rig.start_recording(token=token, caller=client, **body.model_dump()).to_dict()
 
 
 @router.post("/recording/stop", response_model=EpisodeOut, responses=ERRORS)
-def stop_recording(body: RecordingStopIn, rig: RigDep, client: ClientDep) -> Any:
+def stop_recording(body: RecordingStopIn, rig: RigDep, client: ClientDep, token: TokenDep) -> Any:
     """Commit the episode being recorded with its outcome."""
     kwargs = body.model_dump(exclude_none=True)
-    return rig.stop_recording(client=client, **kwargs).to_dict()
+    return rig.stop_recording(token=token, caller=client, **kwargs).to_dict()
 
 
 @router.post("/recording/abort", response_model=EpisodeOut, responses=ERRORS)
-def abort_recording(body: AbortIn, rig: RigDep, client: ClientDep) -> Any:
+def abort_recording(body: AbortIn, rig: RigDep, client: ClientDep, token: TokenDep) -> Any:
     """End the episode being recorded as aborted (kept for review, not training)."""
-    return rig.abort_recording(body.reason, client=client).to_dict()
+    return rig.abort_recording(body.reason, token=token, caller=client).to_dict()
 
 
 @router.get("/program", response_model=ProgramOut | None)
@@ -164,11 +165,11 @@ def get_program_run(run_id: int, rig: RigDep) -> Any:
 
 
 @router.post("/program/cancel", response_model=ProgramOut, responses=ERRORS)
-def cancel_program(rig: RigDep, client: ClientDep) -> Any:
+def cancel_program(rig: RigDep, client: ClientDep, token: TokenDep) -> Any:
     """Cancel the running program (the lease holder only); the arm holds."""
     handle = rig.program
     if handle is None:
         raise HTTPException(404, "no program is running")
-    rig.lease.require(client, "cancel the program")
-    handle.cancel(f"cancelled by {client}")
+    holder = rig.lease.require(token, "cancel the program", client)
+    handle.cancel(f"cancelled by {holder}")
     return handle.to_dict()

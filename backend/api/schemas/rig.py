@@ -95,6 +95,13 @@ class LeaseOut(BaseModel):
     epoch: int
 
 
+class LeaseGrantOut(LeaseOut):
+    token: str = Field(
+        description="the secret that proves control: send it as X-Lease-Token with every "
+        "motion command, program start, renew and release; never shown to other clients"
+    )
+
+
 class ProgramOut(BaseModel):
     id: int
     name: str
@@ -133,6 +140,7 @@ class StateOut(BaseModel):
     truth: dict[str, Any] | None
     task: str | None
     seed: int | None
+    resets: int = Field(0, description="scene resets so far (by the operator or a program)")
     fault: dict[str, Any] | None
     lease: LeaseOut
     recording: dict[str, Any] | None
