@@ -33,7 +33,10 @@ from studio.configs import ConfigError
 log = logging.getLogger(__name__)
 
 SERVICES: tuple[str, ...] = ("studio.ui.service:create_service",)
-JOB_LAUNCHERS: tuple[str, ...] = ("backend.jobs.launchers:JOB_LAUNCHERS",)
+JOB_LAUNCHERS: tuple[str, ...] = (
+    "backend.jobs.launchers:JOB_LAUNCHERS",
+    "studio.job_checks:JOB_LAUNCHERS",  # the same, configs checked at submission
+)
 PROGRAMS: tuple[str, ...] = ("backend.workflows.programs:PROGRAMS",)
 _UVICORN_LEVELS = ("critical", "error", "warning", "info", "debug")
 

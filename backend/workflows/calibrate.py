@@ -25,6 +25,10 @@ from studio.configs import ConfigError
 log = logging.getLogger(__name__)
 
 
+#: upper bounds of the run's counts (a run of the most takes a few minutes on the twin)
+MAX_PRESSES, MAX_SHEAR_SETS, MAX_TWIST_SETS = 20, 10, 10
+
+
 @dataclass(frozen=True)
 class CalibrationRunConfig:
     """Distances in m, angles in rad."""
@@ -48,6 +52,15 @@ class CalibrationRunConfig:
     def __post_init__(self) -> None:
         if min(self.presses, self.shear_sets, self.twist_sets) < 1:
             raise ConfigError("presses, shear_sets and twist_sets must each be at least 1")
+        for name, top in (
+            ("presses", MAX_PRESSES),
+            ("shear_sets", MAX_SHEAR_SETS),
+            ("twist_sets", MAX_TWIST_SETS),
+        ):
+            if getattr(self, name) > top:
+                raise ConfigError(
+                    f"{name}: {getattr(self, name)} is above {top}; valid: 1 to {top}"
+                )
         if self.settle_steps < 1:
             raise ConfigError("settle_steps must be at least 1")
 

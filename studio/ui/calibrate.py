@@ -15,6 +15,9 @@ import cv2
 import numpy as np
 
 from backend.workflows.calibrate import (
+    MAX_PRESSES,
+    MAX_SHEAR_SETS,
+    MAX_TWIST_SETS,
     CalibrationRunConfig,
     calibration_program,
     store_calibration,
@@ -40,10 +43,10 @@ class CalibratePanel:
         gui = session.gui
         d = CalibrationRunConfig()
         gui.add_markdown("Presses, shears and twists against the fixed calibration object.")
-        self.seed = gui.add_number("Seed", d.seed, step=1)
-        self.presses = gui.add_number("Presses", d.presses, step=1)
-        self.shears = gui.add_number("Shear sets", d.shear_sets, step=1)
-        self.twists = gui.add_number("Twist sets", d.twist_sets, step=1)
+        self.seed = forms.integer_field(gui, "Seed", d.seed, 0, forms.MAX_SEED)
+        self.presses = forms.integer_field(gui, "Presses", d.presses, 1, MAX_PRESSES)
+        self.shears = forms.integer_field(gui, "Shear sets", d.shear_sets, 1, MAX_SHEAR_SETS)
+        self.twists = forms.integer_field(gui, "Twist sets", d.twist_sets, 1, MAX_TWIST_SETS)
         self.error = forms.InlineError(gui)
         self.run = gui.add_button("Run calibration", color="green")
         self.progress = gui.add_progress_bar(0.0, animated=False)
@@ -62,10 +65,10 @@ class CalibratePanel:
     def config(self) -> CalibrationRunConfig:
         try:
             return CalibrationRunConfig(
-                seed=forms.whole_number("Seed", self.seed.value, 0),
-                presses=forms.whole_number("Presses", self.presses.value, 1),
-                shear_sets=forms.whole_number("Shear sets", self.shears.value, 1),
-                twist_sets=forms.whole_number("Twist sets", self.twists.value, 1),
+                seed=forms.whole_number("Seed", self.seed.value, 0, forms.MAX_SEED),
+                presses=forms.whole_number("Presses", self.presses.value, 1, MAX_PRESSES),
+                shear_sets=forms.whole_number("Shear sets", self.shears.value, 1, MAX_SHEAR_SETS),
+                twist_sets=forms.whole_number("Twist sets", self.twists.value, 1, MAX_TWIST_SETS),
             )
         except ConfigError as exc:
             raise forms.FormError(str(exc)) from None

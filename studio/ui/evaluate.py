@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
     from studio.ui.session import Session
 
+MAX_EPISODES = 1000  # rollouts per evaluation job
 KIND = "evaluate"
 NO_MODELS = "(no trained models yet)"
 
@@ -59,8 +60,8 @@ class EvaluatePanel:
         self.model = gui.add_dropdown("Model", models, initial_value=models[0])
         self.refresh = gui.add_button("Refresh models")
         self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
-        self.episodes = gui.add_number("Episodes", 10, step=1)
-        self.seed = gui.add_number("First test seed", 1000, step=1)
+        self.episodes = forms.integer_field(gui, "Episodes", 10, 1, MAX_EPISODES)
+        self.seed = forms.integer_field(gui, "First test seed", 1000, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch evaluation", color="green")
         self.available = gui.add_markdown("")
@@ -72,6 +73,8 @@ class EvaluatePanel:
         self.launch.on_click(lambda _: self._launch())
 
     def config(self) -> dict:
+        episodes = forms.whole_number("Episodes", self.episodes.value, 1, MAX_EPISODES)
+        test_seed = forms.whole_number("First test seed", self.seed.value, 0, forms.MAX_SEED)
         model_id = forms.option_id("Model", self.model.value, "train a model first (Train tab)")
         try:
             st.get_model(self.session.store, model_id=model_id)
@@ -80,8 +83,8 @@ class EvaluatePanel:
         return {
             "model_id": model_id,
             "task": forms.task_name(self.task.value),
-            "episodes": forms.whole_number("Episodes", self.episodes.value, 1),
-            "test_seed": forms.whole_number("First test seed", self.seed.value, 0),
+            "episodes": episodes,
+            "test_seed": test_seed,
         }
 
     def _launch(self) -> None:

@@ -9,6 +9,7 @@ job launchers.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -36,6 +37,13 @@ class InlineError:
             self.handle.content = ""
 
 
+def integer_field(gui: Any, label: str, initial: int, minimum: int, maximum: int, **kw: Any):
+    """A text field for a whole number (viser's number input rounds and clamps what is
+    typed before the server sees it, so a typo would silently become another number);
+    read it with :func:`whole_number` and the same bounds. The hint shows the range."""
+    return gui.add_text(label, str(initial), hint=f"whole number, {minimum} to {maximum}", **kw)
+
+
 def task_name(value: Any) -> str:
     """A task in :data:`sim.tasks.TASKS`."""
     if value not in TASKS:
@@ -43,31 +51,53 @@ def task_name(value: Any) -> str:
     return str(value)
 
 
-def whole_number(name: str, value: Any, minimum: int = 0) -> int:
-    """An integer >= ``minimum`` (viser number inputs deliver floats)."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise FormError(f"{name}: {value!r} is not a number") from None
-    if not math.isfinite(number) or number != int(number):
-        raise FormError(f"{name}: {value!r} is not a whole number")
-    if number < minimum:
-        raise FormError(f"{name}: {int(number)} is below {minimum}; give {minimum} or more")
-    return int(number)
+#: the largest seed a form takes (numpy and the twin take 32-bit seeds)
+MAX_SEED = 2**31 - 1
 
 
-def number_list(name: str, text: str, minimum: int = 0) -> list[int]:
-    """``"0, 1, 2"`` -> [0, 1, 2]; at least one, each a whole number >= ``minimum``."""
+def whole_number(name: str, value: Any, minimum: int = 0, maximum: int | None = None) -> int:
+    """An integer in ``minimum..maximum``, exactly as typed: a text field's string (or a
+    number) that is a whole number written in digits. ``2.5``, ``abc``, ``1e9``, ``inf``
+    and out-of-range values are refused with the valid range; nothing is rounded."""
+    valid = (
+        f"valid: whole numbers {minimum} to {maximum}"
+        if maximum is not None
+        else (f"valid: whole numbers from {minimum}")
+    )
+    if isinstance(value, bool):
+        raise FormError(f"{name}: {value!r} is not a number; {valid}")
+    if isinstance(value, int):
+        number = value
+    elif isinstance(value, float):
+        if not math.isfinite(value) or value != int(value):
+            raise FormError(f"{name}: {value!r} is not a whole number; {valid}")
+        number = int(value)
+    else:
+        text = str(value if value is not None else "").strip().replace("_", "")
+        if not re.fullmatch(r"[+-]?\d{1,19}", text):
+            try:
+                float(text)
+                what = "is not a whole number written in digits"
+            except ValueError:
+                what = "is not a number"
+            raise FormError(f"{name}: {str(value)!r} {what}; {valid}")
+        number = int(text)
+    if number < minimum or (maximum is not None and number > maximum):
+        side = f"below {minimum}" if number < minimum else f"above {maximum}"
+        raise FormError(f"{name}: {number} is {side}; {valid}")
+    return number
+
+
+def number_list(
+    name: str, text: str, minimum: int = 0, maximum: int = MAX_SEED, most: int = 20
+) -> list[int]:
+    """``"0, 1, 2"`` -> [0, 1, 2]; one to ``most`` whole numbers in ``minimum..maximum``."""
     parts = [p.strip() for p in str(text).replace(";", ",").split(",") if p.strip()]
     if not parts:
         raise FormError(f"{name}: give at least one whole number, e.g. 0 or 0,1,2")
-    values = []
-    for part in parts:
-        try:
-            values.append(whole_number(name, int(part), minimum))
-        except ValueError:
-            raise FormError(f"{name}: {part!r} is not a whole number >= {minimum}") from None
-    return values
+    if len(parts) > most:
+        raise FormError(f"{name}: {len(parts)} values; give at most {most}")
+    return [whole_number(name, part, minimum, maximum) for part in parts]
 
 
 def choice(name: str, value: Any, valid: Iterable[str]) -> str:

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from studio.ui.session import Session
 
 KIND = "train"
+MAX_STEPS = 1_000_000  # optimiser steps (the paper profile takes 20k)
 NO_DATASETS = "(no datasets yet)"
 
 
@@ -52,7 +53,7 @@ class TrainPanel:
         default_profile = "cpu-small" if "cpu-small" in profiles else profiles[0]
         self.profile = gui.add_dropdown("Profile", profiles, initial_value=default_profile)
         self.seeds = gui.add_text("Seeds", "0", hint="one or more, e.g. 0 or 0,1,2")
-        self.steps = gui.add_number("Steps (0 = profile)", 0, step=1)
+        self.steps = forms.integer_field(gui, "Steps (0 = profile)", 0, 0, MAX_STEPS)
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch training", color="green")
         self.available = gui.add_markdown("")
@@ -72,6 +73,8 @@ class TrainPanel:
     def configs(self) -> list[dict]:
         """One job config per seed, or FormError."""
         store = self.session.store
+        seeds = forms.number_list("Seeds", self.seeds.value, 0)
+        steps = forms.whole_number("Steps", self.steps.value, 0, MAX_STEPS)
         name = str(self.dataset.value)
         if name == NO_DATASETS or not name:
             raise forms.FormError(
@@ -86,8 +89,6 @@ class TrainPanel:
         obs_sets, profiles = _choices()
         observations = forms.choice("Observations", self.observations.value, obs_sets)
         profile = forms.choice("Profile", self.profile.value, profiles)
-        seeds = forms.number_list("Seeds", self.seeds.value, 0)
-        steps = forms.whole_number("Steps", self.steps.value, 0)
         base: dict[str, object] = {
             "dataset": name,
             "observations": observations,

@@ -21,6 +21,25 @@ def test_counts_must_be_whole_and_large_enough(value):
         forms.whole_number("Episodes", value, 1)
 
 
+@pytest.mark.parametrize(
+    ("typed", "why"),
+    [
+        ("2.5", "not a whole number"),
+        ("abc", "not a number"),
+        ("1e9", "not a whole number written in digits"),
+        ("-1", "below 0"),
+        ("1001", "above 1000"),
+        ("inf", "not a whole number"),
+        ("", "not a number"),
+    ],
+)
+def test_typed_integers_are_refused_with_the_valid_range_not_rounded(typed, why):
+    with pytest.raises(forms.FormError) as err:
+        forms.whole_number("Seed", typed, 0, 1000)
+    assert why in str(err.value) and "valid: whole numbers 0 to 1000" in str(err.value)
+    assert forms.whole_number("Seed", " 17 ", 0, 1000) == 17
+
+
 def test_seed_lists():
     assert forms.number_list("Seeds", "0, 1,2") == [0, 1, 2]
     for bad in ("", " , ", "1,-2", "a"):
