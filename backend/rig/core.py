@@ -82,6 +82,9 @@ class RigCore:
         self.realtime = realtime
         self.fault: dict[str, Any] | None = None
         self.program: ActiveProgram | None = None
+        #: the running program's pace (times the rig's speed): < 1 slows the loop, on the
+        #: twin only (a replay at 0.25x so that a person can press Mode switch in time)
+        self.pace = 1.0
         self.step_hooks: list[StepHook] = []
         self._box_suspended = False
         self._seq = 0
@@ -321,6 +324,17 @@ class RigCore:
             log.exception("program %r failed", p.handle.name)
             self._end_program("failed", error=exc)
 
+    def set_pace(self, pace: float) -> None:
+        """Run the loop at ``pace`` times its speed until the program ends: 0.1 to 1, and
+        below 1 on the twin only (a real robot runs in real time)."""
+        if isinstance(pace, bool) or not isinstance(pace, int | float) or not 0.1 <= pace <= 1.0:
+            raise ValueError(f"pace {pace!r} is not valid; give 0.1 to 1 (times real time)")
+        if pace < 1.0 and self.backend.kind != "twin":
+            raise ValueError(
+                f"pace {pace} is for the twin only: the {self.backend.kind} robot runs in real time"
+            )
+        self.pace = float(pace)
+
     def _end_program(
         self, status: str, *, result: Any = None, error: BaseException | None = None
     ) -> None:
@@ -328,6 +342,7 @@ class RigCore:
         if p is None:
             return
         self.program = None
+        self.pace = 1.0
         if status == "cancelled" and p.gen is not None:
             try:
                 p.gen.close()

@@ -138,6 +138,11 @@ class ProgramContext:
     def robot_kind(self) -> str:
         return self._core.robot.kind
 
+    def set_pace(self, pace: float) -> None:
+        """Slow this program's periods to ``pace`` x the rig's speed (twin only; reset
+        when the program ends). See :meth:`RigCore.set_pace`."""
+        self._core.set_pace(pace)
+
     @property
     def store(self) -> st.Store | None:
         return self._core.store

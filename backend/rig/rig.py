@@ -171,7 +171,8 @@ class Rig:
         try:
             deadline = time.monotonic()
             while not self._stopping.is_set():
-                wall_period = core.period_s / self.config.speed  # config may be replaced live
+                # config may be replaced live; a program may slow its own periods (pace)
+                wall_period = core.period_s / (self.config.speed * core.pace)
                 if self.config.realtime:
                     deadline += wall_period
                     self._drain(core, deadline)

@@ -21,7 +21,7 @@ TaskName = Literal["FlatHandleOpen", "FlatHandleClose", "GlassKnobOpen", "GlassK
 
 
 class CalibrateParams(BaseModel):
-    seed: int = Field(0, ge=0, description="seed of the start perturbations")
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="seed of the start perturbations")
     accept: bool = Field(False, description="make the fit the active calibration")
     axes: list[Literal["x", "y", "z", "tz"]] = Field(default=["z"], min_length=1)
 
@@ -36,7 +36,7 @@ def calibrate(robot, ctx, seed: int = 0, accept: bool = False, axes: list[str] |
 
 class ScriptedDemoParams(BaseModel):
     task: TaskName
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=2**31 - 1)
 
 
 def scripted_demo(robot, ctx, task: str, seed: int = 0):

@@ -11,6 +11,11 @@ recorded as the label of the step it happened at. Where it comes from:
 - ``copy``: the step at which an earlier replay of the same raw demo switched;
 - ``first_contact``: the first step at which the raw demo's contact flag was on;
 - variants ``tactile`` / ``visual``: the sensor stays in that mode throughout.
+
+For a person pressing Mode switch on the twin, ``speed`` slows the replay (0.25x to
+1x of the rig's speed; the real robot always runs in real time) and ``count_in_s``
+holds the arm at the start for a few seconds (wall time) first, counting down in the
+program's message, so the operator is ready before the first step.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ from sim.transforms import tool_delta_between
 
 LabelSource = Literal["operator", "copy", "first_contact", "tactile", "visual"]
 LABEL_SOURCES: tuple[str, ...] = ("operator", "copy", "first_contact", "tactile", "visual")
+SPEED_RANGE = (0.25, 1.0)  # replay speed, times the rig's (real time on the robot)
+MAX_COUNT_IN_S = 10.0
 
 
 @dataclass
@@ -100,6 +107,8 @@ def replay_program(
     labels: LabelSource = "first_contact",
     switch_at: int | None = None,
     operator_switch: Callable[[int], bool] | None = None,
+    speed: float = 1.0,
+    count_in_s: float = 0.0,
 ):
     """Rig program: replay ``raw`` (force-matched when ``calibration`` is given) and
     record it as a replay of it; returns a :class:`ReplayResult`.
@@ -109,6 +118,7 @@ def replay_program(
     ``operator`` and the switch lands on the step it returned True at."""
     if labels not in LABEL_SOURCES:
         raise ValueError(f"unknown label source {labels!r}; valid: {', '.join(LABEL_SOURCES)}")
+    check_speed(speed, count_in_s)
     poses = (
         matched_poses(calibration, raw.poses, raw.wrench) if calibration is not None else raw.poses
     )
@@ -121,6 +131,14 @@ def replay_program(
     ctx.hold_sts_reference()
     mode = "tactile" if labels == "tactile" else "visual"
     robot.set_sts_mode(mode)
+    if speed != 1.0:
+        ctx.set_pace(speed)
+    # count-in: wall seconds at this pace, shown as a countdown (nothing is recorded yet)
+    periods = round(count_in_s * speed / ctx.period_s)
+    for k in range(periods, 0, -1):
+        left = k * ctx.period_s / speed
+        ctx.report(0.0, f"starting in {left:.0f} s (count-in)" if left >= 1 else "go")
+        yield
     start = ctx.state
     ep = ctx.begin_episode(
         kind="replay",
@@ -172,6 +190,19 @@ def replay_program(
         ctx.release_sts_reference()
     ctx.finish_episode(outcome=outcome, failure_reason=reason)
     return ReplayResult(ep.id, outcome, reason, switched, np.array(wrench).reshape(-1, 4))
+
+
+def check_speed(speed: float, count_in_s: float) -> None:
+    """ValueError naming the valid ranges for a replay's speed and count-in."""
+    lo, hi = SPEED_RANGE
+    if isinstance(speed, bool) or not isinstance(speed, int | float) or not lo <= speed <= hi:
+        raise ValueError(f"replay speed {speed!r} is not valid; give {lo} to {hi} (x real time)")
+    if (
+        isinstance(count_in_s, bool)
+        or not isinstance(count_in_s, int | float)
+        or not 0 <= count_in_s <= MAX_COUNT_IN_S
+    ):
+        raise ValueError(f"count-in {count_in_s!r} s is not valid; give 0 to {MAX_COUNT_IN_S} s")
 
 
 def replay_settings(calibration_id: int | None, matched_axes: Sequence[str], labels: str) -> dict:

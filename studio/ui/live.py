@@ -5,7 +5,10 @@ tab the operator is on. :meth:`LivePanel.tick` runs in the UI loop (10 Hz) insid
 ``server.atomic()``: new images, the rolling plot of F~x, F~y, F~z, tau_z (unscaled
 marker units; drawn as 0 while the STS is in visual mode, where it is not measured) and the contact flag over the last
 :data:`WINDOW` ticks, and a status block (rig, task, freedrive, STS mode, recording,
-program, lease holder, fault, UI tick time).
+program, lease holder, fault, UI tick time). The STS view carries the contact cue: on
+the twin, a red frame drawn round the STS image (and "CONTACT" in its heading) while the
+finger touches the handle (the twin's truth), which is what an operator at the real
+rig sees through the sensor's skin; nowhere else claims to show contact.
 """
 
 from __future__ import annotations
@@ -29,6 +32,24 @@ _SERIES = (
     {"label": "tau_z", "stroke": "#f58231", "width": 1.5},
     {"label": "contact", "stroke": "#000000", "width": 1, "scale": "flag"},
 )
+
+
+CUE_RGB = np.array([230, 25, 25], np.uint8)
+
+
+def touching(snap: Snapshot) -> bool:
+    """Whether the STS view should show the contact cue: the twin's finger-handle contact
+    (ground truth), or, without truth, the tactile contact flag."""
+    if snap.truth is not None:
+        return bool(snap.truth.get("handle_contact", snap.truth.get("contact", False)))
+    return bool(snap.contact)
+
+
+def with_cue(image: np.ndarray, width: int = 5) -> np.ndarray:
+    """A copy of ``image`` (H, W, 3) uint8 with a red frame ``width`` px wide."""
+    out = image.copy()
+    out[:width], out[-width:], out[:, :width], out[:, -width:] = CUE_RGB, CUE_RGB, CUE_RGB, CUE_RGB
+    return out
 
 
 def status_markdown(snap: Snapshot, tick_ms: float | None) -> str:
@@ -83,6 +104,7 @@ class LivePanel:
                 ),
                 aspect=1.6,
             )
+            self.values = gui.add_markdown("")
             self.status = gui.add_markdown("waiting for the rig")
         self.panel.dock_left()
         self.panel.set_width(340)
@@ -90,6 +112,7 @@ class LivePanel:
         self._w: deque[np.ndarray] = deque(maxlen=WINDOW)
         self._c: deque[float] = deque(maxlen=WINDOW)
         self._last_status = ""
+        self._last_values = ""
         self._last_mode = ""
         self._last_images_seq = -1
         self._t0: float | None = None
@@ -104,10 +127,13 @@ class LivePanel:
             if "wrist" in snap.images:
                 self.wrist.image = snap.images["wrist"]
             if "sts" in snap.images:
-                self.sts.image = snap.images["sts"]
+                sts = snap.images["sts"]
+                self.sts.image = with_cue(sts) if touching(snap) else sts
         mode = f"**STS: {snap.sts_mode.upper()}** " + (
             "(LEDs on: tactile wrench F~)" if snap.sts_mode == "tactile" else "(sees through)"
         )
+        if touching(snap):
+            mode += " <span style='color:#e61919'>**● CONTACT**</span>"
         if mode != self._last_mode:
             self._last_mode = mode
             self.mode.content = mode
@@ -122,6 +148,21 @@ class LivePanel:
         if len(t) >= 2:
             ws = np.asarray(self._w)
             self.plot.data = (t, ws[:, 0], ws[:, 1], ws[:, 2], ws[:, 3], np.asarray(self._c))
+        values = (
+            "now: "
+            + " · ".join(
+                f"{name} {v:+.2f}"
+                for name, v in zip(("F~x", "F~y", "F~z", "tau_z"), w, strict=True)
+            )
+            + f" · contact {'yes' if snap.contact else 'no'}"
+        )
+        if snap.sts_mode != "tactile":
+            values = (
+                f"now: F~ not measured (visual mode) · contact {'yes' if snap.contact else 'no'}"
+            )
+        if values != self._last_values:
+            self._last_values = values
+            self.values.content = values
         status = status_markdown(snap, tick_ms)
         if status != self._last_status:
             self._last_status = status

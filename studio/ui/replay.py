@@ -4,7 +4,11 @@ The replay is :func:`backend.workflows.replay.replay_program` with ``labels="ope
 the STS starts in visual mode and the program polls this tab's switch every period; the
 big **Mode switch** button (or the hotkey **M**, a viser command-palette hotkey, active
 whenever the page has focus and no text field is being typed in) switches the sensor to
-tactile at that step, which is stored as the mode label from that step on. Force
+tactile at that step, which is stored as the mode label from that step on. So that a
+person can hit it, the replay runs on the twin at a chosen speed (0.25x to 1x; the robot
+always runs in real time) after a count-in, the Live STS view shows a contact cue, and
+the press goes straight to the program (a flag it reads every period): the panel shows
+the step the press landed at and how long after the press that step began. Force
 matching uses the active calibration. Afterwards: keep, or discard with a reason
 (``store.delete_episode`` with ``discarded: force error|human error|other``).
 """
@@ -12,11 +16,12 @@ matching uses the active calibration. Afterwards: keep, or discard with a reason
 from __future__ import annotations
 
 import threading
+import time
 from typing import TYPE_CHECKING, Any
 
 from backend import store as st
 from backend.workflows.calibration import Calibration
-from backend.workflows.replay import RawDemo, replay_program
+from backend.workflows.replay import MAX_COUNT_IN_S, RawDemo, replay_program
 from studio.ui import forms
 
 if TYPE_CHECKING:
@@ -24,6 +29,7 @@ if TYPE_CHECKING:
     from studio.ui.session import Session
 
 HOTKEY = "M"
+SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0}  # replay speed on the twin
 NO_DEMOS = "(no raw demos yet: teach one)"
 
 
@@ -42,6 +48,8 @@ class ReplayPanel:
         self.demo = gui.add_dropdown("Raw demo", options, initial_value=options[0])
         self.refresh = gui.add_button("Refresh list")
         self.matching = gui.add_checkbox("Force matching (active calibration)", False)
+        self.speed = gui.add_dropdown("Replay speed (twin)", tuple(SPEEDS), initial_value="0.5x")
+        self.count_in = forms.integer_field(gui, "Count-in (s)", 3, 0, int(MAX_COUNT_IN_S))
         self.error = forms.InlineError(gui)
         self.start = gui.add_button("Start replay", color="green")
         self.switch = gui.add_button(
@@ -64,6 +72,10 @@ class ReplayPanel:
         self._handle: Any = None
         self._episode: int | None = None
         self._switched_at: int | None = None
+        self._pressed_at = 0.0  # time.monotonic() when the press reached the server
+        self.latency_ms: float | None = None  # press received -> its step began
+        #: wall clock (time.time()) of the last press's arrival and of its step's start
+        self.press_wall: tuple[float, float] | None = None
         self._shown: Any = None
         self.refresh.on_click(lambda _: self.on_store_changed("episodes"))
         self.start.on_click(lambda _: self._start())
@@ -96,6 +108,14 @@ class ReplayPanel:
                         "the Calibrate tab, or untick force matching"
                     )
                 cal, cal_id = Calibration.from_dict(record.params), record.id
+            speed = SPEEDS[forms.choice("Replay speed", self.speed.value, SPEEDS)]
+            if speed != 1.0 and s.rig.kind != "twin":
+                raise forms.FormError(
+                    f"Replay speed: the {s.rig.kind} robot replays in real time; choose 1x"
+                )
+            count_in = forms.whole_number(
+                "Count-in (s)", self.count_in.value, 0, int(MAX_COUNT_IN_S)
+            )
         except (forms.FormError, ValueError, st.StoreError) as exc:
             self.error.show(str(exc))
             return
@@ -111,6 +131,8 @@ class ReplayPanel:
             calibration_id=cal_id,
             labels="operator",
             operator_switch=self._poll,
+            speed=speed,
+            count_in_s=float(count_in),
             name="replay",
         )
         if handle is not None:
@@ -125,6 +147,8 @@ class ReplayPanel:
         if self._pressed.is_set():
             self._pressed.clear()
             self._switched_at = step
+            self.latency_ms = 1e3 * (time.monotonic() - self._pressed_at)
+            self.press_wall = (time.time() - self.latency_ms / 1e3, time.time())
             return True
         return False
 
@@ -140,7 +164,9 @@ class ReplayPanel:
         if self._switched_at is not None:
             s.notify("Mode switch", f"already switched at step {self._switched_at}")
             return
-        self._pressed.set()
+        if not self._pressed.is_set():
+            self._pressed_at = time.monotonic()
+            self._pressed.set()
 
     # ------------------------------------------------------------ after
     def _keep(self) -> None:
@@ -162,12 +188,17 @@ class ReplayPanel:
         h = self._handle
         running = h is not None and not h.done()
         mine = running and snap.program is not None
-        label = (
-            f"Label now: **{snap.sts_mode.upper()}**"
-            + (f" (switched at step {self._switched_at})" if self._switched_at is not None else "")
-            if mine
-            else "Label: - (no replay running)"
-        )
+        if mine:
+            prog = snap.program or {}
+            label = f"Label now: **{snap.sts_mode.upper()}** · {prog.get('message', '')}"
+            if self._switched_at is not None:
+                label += f"  \n**Press landed at step {self._switched_at}**" + (
+                    f" ({self.latency_ms:.0f} ms after it reached the studio)"
+                    if self.latency_ms is not None
+                    else ""
+                )
+        else:
+            label = "Label: - (no replay running)"
         shown = (running, label)
         if shown != self._shown:
             self._shown = shown

@@ -1,0 +1,73 @@
+"""The Mode switch a person can hit: a replay on the twin at 0.25x after a count-in, the
+contact cue in the Live STS view, the M key pressed when the cue shows, and the label
+lands within 2 steps of the twin's true first contact. The press-to-label latency is
+printed (run with -s to see it)."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import time
+
+import pytest
+from ui_helpers import choose, click, fill, shot, tab, viser_client, wait_text
+
+from backend import store as st
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+
+def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_page, ui_studio):
+    studio, service = ui_studio
+    rig, store = studio.rig, studio.store
+    page, session = viser_client(service.app, open_page)
+    click(page, "Take control")
+    wait_text(page, "You hold control")
+    tab(page, "Teach")
+    click(page, "Scripted demo (virtual human)")
+    page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
+        timeout=120_000
+    )
+    raw = st.list_episodes(store, kind="raw", limit=1).items[0]
+
+    speed = rig.config.speed
+    rig.config = dataclasses.replace(rig.config, speed=1.0)  # the twin in real time ...
+    try:
+        tab(page, "Replay")
+        choose(page, "Replay speed (twin)", "0.25x")  # ... and the replay at a quarter
+        fill(page, "Count-in (s)", "2")
+        click(page, "Refresh list")
+        choose(page, "Raw demo", f"#{raw.id} ")
+        click(page, "Start replay")
+        wait_text(page, "count-in", timeout=30)
+        page.mouse.click(600, 650)  # focus the 3-D view (the floor), not a text field
+        # the operator watches the STS view and presses M when it shows contact
+        page.get_by_text(re.compile(r"●\s*CONTACT")).filter(visible=True).first.wait_for(
+            timeout=120_000
+        )
+        pressed = time.time()
+        page.keyboard.press("m")
+        wait_text(page, "Press landed at step", timeout=30)
+        shot(page, "mode-switch-landed")
+        page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
+            visible=True
+        ).first.wait_for(timeout=120_000)
+    finally:
+        rig.config = dataclasses.replace(rig.config, speed=speed)
+
+    replay = st.list_episodes(store, kind="replay", parent_id=raw.id, limit=1).items[0]
+    steps = st.get_steps(store, episode_id=replay.id)
+    touched = [k for k, s in enumerate(steps) if (s.ground_truth or {}).get("handle_contact")]
+    assert touched, "the replay never touched the handle"
+    labels = [s.mode_label for s in steps]
+    assert "tactile" in labels
+    switched = labels.index("tactile")
+    panel = session.panels["replay"]
+    arrived, landed = panel.press_wall
+    print(
+        f"\npress-to-label: key press -> studio {1e3 * (arrived - pressed):.0f} ms, "
+        f"studio -> labelled step {panel.latency_ms:.0f} ms, total {1e3 * (landed - pressed):.0f} ms; "
+        f"switch at step {switched}, true first contact at step {touched[0]}"
+    )
+    assert abs(switched - touched[0]) <= 2, (switched, touched[0])
+    wait_text(page, f"mode switch at step {switched}", timeout=10)
