@@ -26,10 +26,18 @@ NO_MODELS = "(no trained models yet)"
 
 
 def model_options(store: st.Store) -> tuple[str, ...]:
-    return tuple(
-        f"#{m.id} {m.dataset} · {m.observation_set} · {m.profile} · seed {m.seed}"
-        for m in st.list_models(store)
-    ) or (NO_MODELS,)
+    return tuple(_model_line(m) for m in st.list_models(store)) or (NO_MODELS,)
+
+
+def _model_line(m: st.Model) -> str:
+    """What tells two models apart: dataset, observations, profile, seed, steps, loss."""
+    steps = m.metrics.get("steps")
+    loss = m.metrics.get("final_loss")
+    return (
+        f"#{m.id} {m.dataset} · {m.observation_set} · {m.profile} · seed {m.seed} · "
+        f"{steps if steps is not None else '?'} steps · final loss "
+        + (f"{loss:.4g}" if isinstance(loss, int | float) else "?")
+    )
 
 
 def results_table(result: dict | None) -> str:

@@ -10,6 +10,7 @@ that draws the job's result (loss curve, results table).
 
 from __future__ import annotations
 
+import html
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -126,5 +127,11 @@ class JobWatcher:
         self.status.content = f"**Job {job.id}** {job.kind}: **{job.status}** · {job.message}"
         self.progress.value = 100.0 * float(job.progress or 0.0)
         self.cancel.disabled = job.status not in ("queued", "running")
-        self.log.content = f"```\n{tail}\n```" if tail else ""
+        # wrapped (a code block cuts long lines, e.g. after the logger's name)
+        self.log.content = (
+            "<pre style='white-space:pre-wrap;overflow-wrap:anywhere;font-size:11px'>"
+            f"{html.escape(tail)}</pre>"
+            if tail
+            else ""
+        )
         self.render(job)

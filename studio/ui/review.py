@@ -119,6 +119,9 @@ class ReviewPanel:
             )
             self.failure_reason = gui.add_text("Failure reason", "")
             self.notes = gui.add_text("Notes", "")
+            self.labels = gui.add_text(
+                "Labels", "", hint="comma-separated; add or remove, then Save labels"
+            )
             self.review = gui.add_checkbox("Flag for review", False)
             self.save = gui.add_button("Save labels")
             self.label_error = forms.InlineError(gui)
@@ -166,7 +169,9 @@ class ReviewPanel:
         self.error.clear()
         options = tuple(
             f"#{e.id} {e.kind} {e.task} · {e.outcome}"
-            + (" · DELETED" if e.status == "deleted" else "")
+            + {"deleted": " · DELETED", "aborted": " · ABORTED", "recording": " · RECORDING"}.get(
+                e.status, ""
+            )
             + (" · flagged" if e.review else "")
             for e in page.items
         ) or (NONE_FOUND,)
@@ -237,6 +242,7 @@ class ReviewPanel:
         self.set_outcome.value = ep.outcome
         self.failure_reason.value = ep.failure_reason or ""
         self.notes.value = ep.notes or ""
+        self.labels.value = ", ".join(ep.labels)
         self.review.value = ep.review
         n = len(steps)
         self.slider.max = max(1, n - 1)
@@ -299,6 +305,7 @@ class ReviewPanel:
                 outcome=self.set_outcome.value,
                 failure_reason=(reason or None) if self.set_outcome.value == "failure" else None,
                 notes=self.notes.value,
+                labels=[x.strip() for x in self.labels.value.split(",") if x.strip()],
                 review=bool(self.review.value),
             )
         except st.StoreError as exc:
@@ -307,6 +314,7 @@ class ReviewPanel:
         self.label_error.clear()
         self.session.notify("Saved", f"episode {ep.id}: {ep.outcome}")
         self.open(ep.id)
+        self.run_search(open_first=False)  # the list's badges and the match count follow
 
     def _delete(self) -> None:
         if self.current is None:

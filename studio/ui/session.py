@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from typing import TYPE_CHECKING, Any, Protocol
@@ -27,6 +28,8 @@ if TYPE_CHECKING:
     from studio.ui.app import UiApp
 
 log = logging.getLogger(__name__)
+
+CONFIRM_S = 10.0  # a second Discard within this many seconds confirms the first
 
 
 class Panel(Protocol):
@@ -44,6 +47,7 @@ class Session:
         self.token: str | None = None  # this tab's lease token while it holds control
         self.hand: Any = None  # this tab's own hand handle (studio.ui.hand.HandHandle)
         self.panels: dict[str, Panel] = {}
+        self._discard_pending: tuple[int, float] | None = None  # (episode, asked at)
         self._lock = threading.Lock()
 
     # ------------------------------------------------------------ shortcuts
@@ -133,10 +137,22 @@ class Session:
 
     # ------------------------------------------------------------ episodes
     def discard_episode(self, episode_id: int, why: str) -> str | None:
-        """Soft-delete an episode just recorded, with reason ``discarded: <why>``; tells
-        every tab's episode lists. Returns the reason, or None (refused, notified)."""
+        """Soft-delete an episode just recorded, with reason ``discarded: <why>``, once
+        the operator confirmed: the first press only asks ("press Discard again"), a
+        second press for the same episode within :data:`CONFIRM_S` discards. Tells every
+        tab's episode lists. Returns the reason, or None (asked, refused, notified)."""
         from backend import store as st
 
+        now = time.monotonic()
+        pending, self._discard_pending = self._discard_pending, None
+        if pending is None or pending[0] != episode_id or now - pending[1] > CONFIRM_S:
+            self._discard_pending = (episode_id, now)
+            self.notify(
+                "Discard?",
+                f"Press Discard again within {CONFIRM_S:.0f} s to discard episode "
+                f"{episode_id} ({why}).",
+            )
+            return None
         reason = f"discarded: {why}"
         try:
             st.delete_episode(self.store, episode_id=episode_id, reason=reason)

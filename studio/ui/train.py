@@ -78,7 +78,8 @@ class TrainPanel:
         name = str(self.dataset.value)
         if name == NO_DATASETS or not name:
             raise forms.FormError(
-                "Dataset: the store has no datasets; create one (POST /datasets) from episodes"
+                "Dataset: the store has no datasets yet; make one in the Review tab: search "
+                "episodes, then 'Save matches as a dataset'"
             )
         try:
             ids = st.resolve_dataset(store, name=name)

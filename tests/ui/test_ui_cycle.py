@@ -94,6 +94,9 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     _check_switch(store, second)
     choose(page, "Discard reason", "human error")
     click(page, "Discard")
+    wait_text(page, "Press Discard again", timeout=10)  # asks once ...
+    assert st.get_episode(store, episode_id=second.id).status == "complete"
+    click(page, "Discard")  # ... and the second press discards
     wait_text(page, "discarded (discarded: human error)", timeout=10)
     assert st.get_episode(store, episode_id=second.id).deleted_reason == "discarded: human error"
     _rig_speed(studio.rig, 6.0)

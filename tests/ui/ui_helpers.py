@@ -72,7 +72,7 @@ def wait_until(cond: Callable[[], object], timeout: float = 60.0, what: str = "c
 def shot(page, name: str) -> Path:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
-    page.screenshot(path=str(path))
+    page.screenshot(path=str(path), timeout=120_000)  # a loaded machine renders slowly
     return path
 
 
@@ -87,55 +87,6 @@ def viser_client(app, page_opener):
     page.get_by_text("Rig twin").first.wait_for(timeout=30_000)
     page.wait_for_timeout(1000)  # let the panels settle (a loaded machine renders slowly)
     return page, session
-
-
-AXIS_RGB = {"x": (255, 32, 96), "y": (32, 223, 128), "z": (32, 128, 255)}  # the gizmo's
-
-
-def _axis_pixels(page, centre, axis: str, radius: float):
-    """Page pixels (N, 2) within ``radius`` px of ``centre`` drawn in the gizmo's colour
-    for ``axis`` (found in a screenshot: the arrows are a few pixels wide)."""
-    import io
-
-    import numpy as np
-    from PIL import Image
-
-    img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), float)
-    dist = np.abs(img - np.asarray(AXIS_RGB[axis], float)).sum(axis=2)
-    ys, xs = np.nonzero(dist < 90)
-    pts = np.stack([xs, ys], axis=1).astype(float)
-    near = np.linalg.norm(pts - np.asarray(centre), axis=1) < radius
-    return pts[near]
-
-
-def drag_hand_handle(page, session, metres: float, *, axis: str = "x", steps: int = 10) -> None:
-    """Drag this page's hand handle with the mouse along its ``axis`` arrow by about
-    ``metres`` (sign: along the arrow or against it). The arrow is found on screen
-    around the handle's projected centre; its length in pixels over the handle's
-    scale (m) gives the drag's pixels per metre."""
-    import numpy as np
-
-    centre = np.asarray(screen_point(page, session.client, session.hand.handle.position))
-    pts = _axis_pixels(page, centre, axis, 160.0)
-    assert len(pts) >= 5, f"the {axis} arrow of the hand handle is not on screen near {centre}"
-    off = pts - pts.mean(axis=0)
-    direction = np.linalg.svd(off, full_matrices=False)[2][0]  # the arrow's screen line
-    if direction @ (pts.mean(axis=0) - centre) < 0:
-        direction = -direction
-    along = (pts - centre) @ direction
-    tip = float(np.percentile(along, 95))
-    grab = pts[np.argmin(np.abs(along - 0.7 * tip))]  # a pixel on the shaft, not the tip
-    px_per_m = tip / session.hand.scale
-    print("DRAG", centre, len(pts), direction, tip, grab, px_per_m)
-    x0, y0 = grab
-    x1, y1 = grab + direction * metres * px_per_m
-    page.mouse.move(x0, y0)
-    page.wait_for_timeout(100)
-    page.mouse.down()
-    for k in range(1, steps + 1):
-        page.mouse.move(x0 + (x1 - x0) * k / steps, y0 + (y1 - y0) * k / steps)
-        page.wait_for_timeout(60)
-    page.mouse.up()
 
 
 def screen_point(page, client, point) -> tuple[float, float]:
@@ -158,3 +109,40 @@ def screen_point(page, client, point) -> tuple[float, float]:
     ndc_x = float(d @ right) / (depth * half_h * box["width"] / box["height"])
     ndc_y = float(d @ up) / (depth * half_h)
     return box["x"] + (ndc_x + 1) / 2 * box["width"], box["y"] + (1 - ndc_y) / 2 * box["height"]
+
+
+def handle_axis(session, axis: int = 0):
+    """The world direction (3,) of the hand handle's arrow ``axis`` (0 x, 1 y, 2 z): the
+    gizmo is drawn in the handle's own frame (the tool's orientation)."""
+    import numpy as np
+
+    w, x, y, z = np.asarray(session.hand.handle.wxyz, float)
+    rot = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    return rot[:, axis]
+
+
+def drag_hand_handle(page, session, metres: float, *, axis: int = 0, steps: int = 10):
+    """Drag this page's hand handle with the mouse, as a person does: press on its arrow
+    ``axis`` (0.6 of the way out) and move the mouse along the arrow's screen image by
+    ``metres`` (negative: back along it). Returns the world displacement asked for (3,) m."""
+    import numpy as np
+
+    centre = np.asarray(session.hand.handle.position, float)
+    direction = handle_axis(session, axis)
+    grab = centre + 0.6 * session.hand.scale * direction
+    x0, y0 = screen_point(page, session.client, grab)
+    x1, y1 = screen_point(page, session.client, grab + metres * direction)
+    page.mouse.move(x0, y0)
+    page.wait_for_timeout(150)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(x0 + (x1 - x0) * k / steps, y0 + (y1 - y0) * k / steps)
+        page.wait_for_timeout(60)
+    page.mouse.up()
+    return metres * direction
