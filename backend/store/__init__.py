@@ -23,6 +23,12 @@ from backend.store.calibrations import (
     get_calibration_plot,
     list_calibrations,
 )
+from backend.store.corrections import (
+    LabelCorrection,
+    correct_switch_step,
+    effective_switch_step,
+    label_corrections,
+)
 from backend.store.database import DEFAULT_FILE_NAME, Store
 from backend.store.datasets import create_dataset, get_dataset, list_datasets, resolve_dataset
 from backend.store.episodes import (
@@ -79,6 +85,7 @@ __all__ = [
     "Frame",
     "InvalidValue",
     "Job",
+    "LabelCorrection",
     "Model",
     "NotFound",
     "Page",
@@ -95,10 +102,12 @@ __all__ = [
     "annotate_episode",
     "append_step",
     "begin_episode",
+    "correct_switch_step",
     "create_calibration",
     "create_dataset",
     "create_job",
     "delete_episode",
+    "effective_switch_step",
     "export_episode",
     "fail_orphaned_jobs",
     "finish_episode",
@@ -111,6 +120,7 @@ __all__ = [
     "get_job",
     "get_model",
     "get_steps",
+    "label_corrections",
     "list_calibrations",
     "list_datasets",
     "list_episodes",

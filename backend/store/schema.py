@@ -169,6 +169,19 @@ ALTER TABLE episodes ADD COLUMN recorder_start TEXT;
 CREATE INDEX episodes_recording ON episodes (status) WHERE status = 'recording';
 """
 
+_V3 = """
+CREATE TABLE label_corrections (
+    id INTEGER PRIMARY KEY,
+    episode_id INTEGER NOT NULL REFERENCES episodes(id),
+    switch_step INTEGER NOT NULL CHECK (switch_step >= 0),
+    recorded_step INTEGER,
+    corrected_by TEXT NOT NULL,
+    corrected_at TEXT NOT NULL,
+    note TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX label_corrections_episode ON label_corrections (episode_id, id);
+"""
+
 
 @dataclass(frozen=True)
 class Migration:
@@ -187,6 +200,7 @@ def _script(sql: str) -> Callable[[sqlite_utils.Database], None]:
 MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "episodes, steps, frames, calibrations, datasets, jobs, models", _script(_V1)),
     Migration(2, "recorder process identity on episodes", _script(_V2)),
+    Migration(3, "mode-switch label corrections with who and when", _script(_V3)),
 )
 SCHEMA_VERSION = MIGRATIONS[-1].version
 

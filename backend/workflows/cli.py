@@ -206,11 +206,10 @@ def _copied_switch(store, raw_id: int) -> int:
     from backend import store as st
 
     page = st.list_episodes(store, kind="replay", parent_id=raw_id, order="newest", limit=50)
-    for ep in page.items:
-        steps = st.get_steps(store, episode_id=ep.id)
-        for s in steps:
-            if s.mode_label == "tactile" and steps[0].mode_label == "visual":
-                return s.index
+    for ep in page.items:  # the newest replay with a switch, as corrected in Review if it was
+        step = st.effective_switch_step(store, episode_id=ep.id)
+        if step is not None:
+            return step
     raise ConfigError(
         f"label source 'copy': raw demo {raw_id} has no earlier replay with a mode switch"
     )

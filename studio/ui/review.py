@@ -125,6 +125,10 @@ class ReviewPanel:
             self.review = gui.add_checkbox("Flag for review", False)
             self.save = gui.add_button("Save labels")
             self.label_error = forms.InlineError(gui)
+        with gui.add_folder("Mode switch (replays)"):
+            self.switch_info = gui.add_markdown("open a replay to see its mode switch")
+            self.correct = gui.add_button("Set the mode switch to this step", disabled=True)
+            self.correct_error = forms.InlineError(gui)
         with gui.add_folder("Delete / restore / export", expand_by_default=False):
             self.delete_reason = gui.add_text("Delete reason", "")
             self.delete = gui.add_button("Delete (soft)", color="red")
@@ -138,6 +142,7 @@ class ReviewPanel:
         self.episode.on_update(lambda e: self.open_selected() if e.client else None)
         self.slider.on_update(lambda e: self.show_step(self._index()) if e.client else None)
         self.save.on_click(lambda _: self._save())
+        self.correct.on_click(lambda _: self._correct())
         self.delete.on_click(lambda _: self._delete())
         self.restore.on_click(lambda _: self._restore())
         self.export.on_click(lambda _: self._export())
@@ -244,6 +249,7 @@ class ReviewPanel:
         self.notes.value = ep.notes or ""
         self.labels.value = ", ".join(ep.labels)
         self.review.value = ep.review
+        self._show_switch(ep)
         n = len(steps)
         self.slider.max = max(1, n - 1)
         self.slider.disabled = n < 2
@@ -315,6 +321,49 @@ class ReviewPanel:
         self.session.notify("Saved", f"episode {ep.id}: {ep.outcome}")
         self.open(ep.id)
         self.run_search(open_first=False)  # the list's badges and the match count follow
+
+    # ------------------------------------------------------------ mode switch corrections
+    def _show_switch(self, ep: st.Episode) -> None:
+        store = self.session.store
+        self.correct.disabled = ep.kind != "replay"
+        if ep.kind != "replay":
+            self.switch_info.content = "only replays have a mode switch"
+            return
+        history = st.label_corrections(store, episode_id=ep.id)
+        recorded = (
+            history[0].recorded_step
+            if history
+            else st.effective_switch_step(store, episode_id=ep.id)
+        )
+        lines = [f"recorded switch: step **{recorded if recorded is not None else 'never'}**"]
+        for c in history:
+            lines.append(
+                f"corrected to step **{c.switch_step}** by `{c.corrected_by}` at {c.corrected_at}"
+            )
+        if history:
+            lines.append(f"in effect for re-replays: step **{history[-1].switch_step}**")
+        lines.append("Scrub to the step where the finger touches, then set the switch there.")
+        self.switch_info.content = "  \n".join(lines)
+
+    def _correct(self) -> None:
+        ep = self.current
+        if ep is None or ep.kind != "replay":
+            self.correct_error.show("open a replay first")
+            return
+        step = self._index()
+        try:
+            c = st.correct_switch_step(
+                self.session.store,
+                episode_id=ep.id,
+                switch_step=step,
+                corrected_by=self.session.client_id,
+            )
+        except st.StoreError as exc:
+            self.correct_error.show(str(exc))
+            return
+        self.correct_error.clear()
+        self.session.notify("Mode switch", f"replay {ep.id}: switch set to step {c.switch_step}")
+        self._show_switch(ep)
 
     def _delete(self) -> None:
         if self.current is None:

@@ -13,6 +13,7 @@ import pytest
 from ui_helpers import choose, click, fill, shot, tab, viser_client, wait_text
 
 from backend import store as st
+from backend.workflows.cli import _copied_switch
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -71,3 +72,29 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     )
     assert abs(switched - touched[0]) <= 2, (switched, touched[0])
     wait_text(page, f"mode switch at step {switched}", timeout=10)
+    click(page, "Keep")
+
+    # Review: scrub the replay to the true first contact and correct the switch there
+    target = touched[0] if touched[0] != switched else touched[0] + 1
+    tab(page, "Review")
+    choose(page, "Kind", "replay")
+    click(page, "Search (failed first)")
+    choose(page, "Episode", f"#{replay.id} ")
+    wait_text(page, f"recorded switch: step {switched}", timeout=30)
+    slider = page.get_by_role("slider").filter(visible=True).first
+    slider.focus()
+    slider.press("Home")
+    for _ in range(target):
+        slider.press("ArrowRight")
+    wait_text(page, f"step {target} · t", timeout=30)
+    click(page, "Set the mode switch to this step")
+    wait_text(page, f"corrected to step {target} by {session.client_id}", timeout=30)
+    shot(page, "mode-switch-corrected")
+    (c,) = st.label_corrections(store, episode_id=replay.id)
+    assert (c.switch_step, c.recorded_step, c.corrected_by) == (target, switched, session.client_id)
+    assert c.corrected_at  # when, UTC
+    # what a re-replay of a dataset variant copies (labels="copy"): the corrected step
+    assert _copied_switch(store, raw.id) == target
+    assert [s.mode_label for s in st.get_steps(store, episode_id=replay.id)].index(
+        "tactile"
+    ) == switched  # the committed replay itself is unchanged
