@@ -23,6 +23,9 @@ if TYPE_CHECKING:
     from studio.ui.session import Session
 
 
+DEFAULT_TASK, DEFAULT_SEED = "FlatHandleOpen", 1
+
+
 class TeachPanel:
     def __init__(self, session: Session) -> None:
         self.session = session
@@ -32,8 +35,10 @@ class TeachPanel:
             "(the twin's hand pulls the tool through a spring). Recording starts once the "
             "tool moved 5 mm."
         )
-        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
-        self.seed = forms.integer_field(gui, "Seed", 0, 0, forms.MAX_SEED)
+        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=DEFAULT_TASK)
+        # the defaults must work for a newcomer: the scripted human fails FlatHandleOpen's
+        # seed 0 (the one failing seed of 0-19) and succeeds at seed 1 (61 steps)
+        self.seed = forms.integer_field(gui, "Seed", DEFAULT_SEED, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.reset = gui.add_button("Reset task", icon=None)
         with gui.add_folder("Freedrive and hand"):

@@ -13,9 +13,10 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "ui"
 
 
 def load(page, url: str) -> None:
-    page.goto(url)
-    page.get_by_role("button", name="Take control").first.wait_for(timeout=60_000)
-    page.get_by_text("Rig twin").first.wait_for(timeout=30_000)
+    page.goto(url, timeout=180_000)
+    # generous: on a loaded 2-core machine the client bundle takes minutes to start
+    page.get_by_role("button", name="Take control").first.wait_for(timeout=180_000)
+    page.get_by_text("Rig twin").first.wait_for(timeout=60_000)
 
 
 def tab(page, name: str) -> None:
