@@ -4,7 +4,9 @@
 SERVICES hook): a viser server on ``--ui-port`` driving the rig in-process. Modules:
 
 - ``app``: the viser server, the shared live view and 3-D scene, the 10 Hz UI loop;
-- ``session``: one browser tab (client id, control lease, queued commands, notifications);
+- ``session``: one browser tab (client id label, its own lease token, queued commands,
+  notifications);
+- ``hand``: the tab's own hand handle (acts only for the lease holder);
 - ``forms``: inline form errors and validators;
 - ``live``, ``arm_view``, ``control``: the live panel, the 3-D twin, the lease bar;
 - ``teach``, ``replay``, ``calibrate``, ``train``, ``evaluate``, ``review``: the tabs

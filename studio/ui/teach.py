@@ -37,7 +37,7 @@ class TeachPanel:
         )
         self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=DEFAULT_TASK)
         # the defaults must work for a newcomer: the scripted human fails FlatHandleOpen's
-        # seed 0 (the one failing seed of 0-19) and succeeds at seed 1 (61 steps)
+        # seed 0 ("door not open in time") and succeeds at seed 1 (61 steps, measured)
         self.seed = forms.integer_field(gui, "Seed", DEFAULT_SEED, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.reset = gui.add_button("Reset task", icon=None)

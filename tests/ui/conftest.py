@@ -108,6 +108,7 @@ def open_page(chromium, ui_studio):
 
     def make():
         ctx = chromium.new_context(viewport={"width": 1200, "height": 800})
+        ctx.set_default_timeout(120_000)  # actions on a loaded 2-core machine are slow
         contexts.append(ctx)
         page = ctx.new_page()
         load(page, ui_studio[1].url)
