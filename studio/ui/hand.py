@@ -10,9 +10,10 @@ in one browser never moves the handle another browser's teach program reads.
   refused (a notification and the Teach tab's line) and the refusal is logged.
 - In the holder's tab a drag "engages" the hand: the handle stays where it was put
   (outside a program the Teach panel queues ``hand_target``; a teach program reads the
-  handle every period). A scene reset (by anyone, seen as a new ``snapshot.resets``),
-  a program starting or ending, or "Let go" disengages it and the handle goes back to
-  following the tool, so the next drag never pulls the arm back to an old pose.
+  handle every period, and while a program runs the handle never follows the tool). A
+  scene reset (by anyone, seen as a new ``snapshot.resets``), a program starting or
+  ending, or "Let go" puts it back on the tool, so the next drag never pulls the arm
+  back to an old pose.
 """
 
 from __future__ import annotations
@@ -96,10 +97,14 @@ class HandHandle:
 
     def tick(self, snap: Snapshot) -> None:
         scene = (snap.resets, _program_id(snap))
-        if scene != self._scene:
+        if scene != self._scene:  # a reset, or a program started or ended: onto the tool
             self._scene = scene
             self.engaged = False
-        if self.engaged and self.session.holds_control:
+            self._place(snap)
+            return
+        if self.session.holds_control and (self.engaged or snap.program is not None):
+            # the holder's handle stays where it was put: a teach program reads it every
+            # period (following a drifting tool would let the arm wander off on its own)
             return
         self.engaged = False
         pos = np.asarray(self.handle.position, float)

@@ -152,13 +152,13 @@ class LivePanel:
             "now: "
             + " · ".join(
                 f"{name} {v:+.2f}"
-                for name, v in zip(("F~x", "F~y", "F~z", "tau_z"), w, strict=True)
+                for name, v in zip((r"F\~x", r"F\~y", r"F\~z", "tau_z"), w, strict=True)
             )
             + f" · contact {'yes' if snap.contact else 'no'}"
         )
         if snap.sts_mode != "tactile":
             values = (
-                f"now: F~ not measured (visual mode) · contact {'yes' if snap.contact else 'no'}"
+                rf"now: F\~ not measured (visual mode) · contact {'yes' if snap.contact else 'no'}"
             )
         if values != self._last_values:
             self._last_values = values

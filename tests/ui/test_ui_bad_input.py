@@ -63,6 +63,9 @@ def test_bad_form_input_is_refused_inline(open_page, ui_studio):
     tab(page, "Evaluate")
     fill(page, "Episodes", "-2")
     click(page, "Launch evaluation")
+    wait_text(page, "Episodes: -2 is below 1; valid: whole numbers 1 to 1000", timeout=10)
+    fill(page, "Episodes", "10")
+    click(page, "Launch evaluation")
     wait_text(page, "train a model first", timeout=10)
     shot(page, "form-error")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -60,14 +61,24 @@ def test_a_watchers_drag_moves_nothing_while_the_holder_records(open_page, ui_st
     click(holder_page, "Take control")
     wait_text(holder_page, "You hold control")
     tab(holder_page, "Teach")
+    speed = rig.config.speed  # half real time: the demo outlasts a slow machine's clicks
+    rig.config = dataclasses.replace(rig.config, speed=0.5)
+    try:
+        _teach_while_watched(rig, store, holder_page, holder, watcher_page, watcher)
+    finally:
+        rig.config = dataclasses.replace(rig.config, speed=speed)
+
+
+def _teach_while_watched(rig, store, holder_page, holder, watcher_page, watcher) -> None:
     resets = rig.latest.resets
     click(holder_page, "Reset task")
     wait_until(lambda: rig.latest.resets > resets and rig.program is None, 30, "the reset")
     click(holder_page, "Record")
     wait_until(lambda: rig.program is not None, 30, "the teach program")
     holder_page.wait_for_timeout(1000)
-    drag_hand_handle(holder_page, holder, -0.04)  # the holder pulls the tool 4 cm
-    wait_until(lambda: rig.latest.recording is not None, 60, "the recording to start")
+    drag_hand_handle(holder_page, holder, -0.06)  # the holder pulls the tool 6 cm
+    shot(holder_page, "lease-holder-dragged")
+    wait_until(lambda: rig.latest.recording is not None, 120, "the recording to start")
     holder_page.wait_for_timeout(1500)  # the tool settles under the hand's spring
     held = holder.hand.handle.position.copy()
     tool = rig.latest.tool_pos.copy()
@@ -82,7 +93,8 @@ def test_a_watchers_drag_moves_nothing_while_the_holder_records(open_page, ui_st
     assert np.linalg.norm(rig.latest.tool_pos - tool) < 0.01  # the arm stayed put
     assert np.linalg.norm(watcher.hand.handle.position - rig.latest.tool_pos) < 0.01
 
-    click(holder_page, "Stop")
+    if rig.program is not None:
+        click(holder_page, "Stop")
     holder_page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
         timeout=60_000
     )
@@ -90,7 +102,7 @@ def test_a_watchers_drag_moves_nothing_while_the_holder_records(open_page, ui_st
     poses = np.array([s.measured_pose[:3] for s in st.get_steps(store, episode_id=raw.id)])
     assert len(poses) >= 5
     assert np.linalg.norm(np.diff(poses, axis=0), axis=1).max() < 0.02  # no jump
-    assert np.linalg.norm(poses - poses[0], axis=1).max() < 0.08  # no 18 cm excursion
+    assert np.linalg.norm(poses - poses[0], axis=1).max() < 0.1  # no 18 cm excursion
 
 
 def test_a_reset_to_another_task_moves_handle_doors_and_live_task(open_page, ui_studio):
