@@ -61,8 +61,8 @@ def test_a_watchers_drag_moves_nothing_while_the_holder_records(open_page, ui_st
     click(holder_page, "Take control")
     wait_text(holder_page, "You hold control")
     tab(holder_page, "Teach")
-    speed = rig.config.speed  # half real time: the demo outlasts a slow machine's clicks
-    rig.config = dataclasses.replace(rig.config, speed=0.5)
+    speed = rig.config.speed  # quarter real time: the demo outlasts a slow machine's clicks
+    rig.config = dataclasses.replace(rig.config, speed=0.25)
     try:
         _teach_while_watched(rig, store, holder_page, holder, watcher_page, watcher)
     finally:
@@ -70,27 +70,26 @@ def test_a_watchers_drag_moves_nothing_while_the_holder_records(open_page, ui_st
 
 
 def _teach_while_watched(rig, store, holder_page, holder, watcher_page, watcher) -> None:
+    tab(watcher_page, "Teach")
     resets = rig.latest.resets
     click(holder_page, "Reset task")
     wait_until(lambda: rig.latest.resets > resets and rig.program is None, 30, "the reset")
     click(holder_page, "Record")
-    wait_until(lambda: rig.program is not None, 30, "the teach program")
-    holder_page.wait_for_timeout(1000)
-    drag_hand_handle(holder_page, holder, -0.06)  # the holder pulls the tool 6 cm
-    shot(holder_page, "lease-holder-dragged")
+    wait_until(lambda: rig.program is not None, 60, "the teach program")
+    # the holder pulls the tool with its handle; the recording starts once it moved 5 mm
+    drag_hand_handle(holder_page, holder, -0.06)
     wait_until(lambda: rig.latest.recording is not None, 120, "the recording to start")
-    holder_page.wait_for_timeout(1500)  # the tool settles under the hand's spring
     held = holder.hand.handle.position.copy()
     tool = rig.latest.tool_pos.copy()
 
-    tab(watcher_page, "Teach")
     drag_hand_handle(watcher_page, watcher, 0.18)  # what moved the arm 18 cm before
     wait_text(watcher_page, "Drag refused", timeout=30)
     shot(watcher_page, "lease-drag-refused")
     watcher_page.wait_for_timeout(1500)
     assert watcher.hand.refused >= 1
     assert np.linalg.norm(holder.hand.handle.position - held) < 1e-9  # not the holder's
-    assert np.linalg.norm(rig.latest.tool_pos - tool) < 0.01  # the arm stayed put
+    # the arm went where the holder's handle pulls it, not 18 cm toward the watcher's
+    assert np.linalg.norm(rig.latest.tool_pos - tool) < 0.05
     assert np.linalg.norm(watcher.hand.handle.position - rig.latest.tool_pos) < 0.01
 
     if rig.program is not None:

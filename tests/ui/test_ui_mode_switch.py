@@ -10,7 +10,7 @@ import re
 import time
 
 import pytest
-from ui_helpers import choose, click, fill, shot, tab, viser_client, wait_text
+from ui_helpers import choose, click, shot, tab, viser_client, wait_text
 
 from backend import store as st
 from backend.workflows.cli import _copied_switch
@@ -36,7 +36,7 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     try:
         tab(page, "Replay")
         choose(page, "Replay speed (twin)", "0.25x")  # ... and the replay at a quarter
-        fill(page, "Count-in (s)", "2")
+        # the count-in stays at its default (3 s)
         click(page, "Refresh list")
         choose(page, "Raw demo", f"#{raw.id} ")
         click(page, "Start replay")
