@@ -84,8 +84,8 @@ def viser_client(app, page_opener):
     page = page_opener()
     new = wait_until(lambda: set(app.sessions) - before, 30, "the page's viser client")
     session = app.sessions[next(iter(new))]
-    wait_until(lambda: session.client.camera.image_width > 0, 30, "the page's camera")
-    page.get_by_text("Rig twin").first.wait_for(timeout=30_000)
+    wait_until(lambda: session.client.camera.image_width > 0, 120, "the page's camera")
+    page.get_by_text("Rig twin").first.wait_for(timeout=120_000)
     page.wait_for_timeout(1000)  # let the panels settle (a loaded machine renders slowly)
     return page, session
 
