@@ -80,16 +80,35 @@ class RigCore:
         self.recorder = Recorder(store, self.period_s)
         self.images = images
         self.realtime = realtime
-        self.task: str | None = None
-        self.seed: int | None = None
         self.fault: dict[str, Any] | None = None
         self.program: ActiveProgram | None = None
+        #: the running program's pace (times the rig's speed): < 1 slows the loop, on the
+        #: twin only (a replay at 0.25x so that a person can press Mode switch in time)
+        self.pace = 1.0
         self.step_hooks: list[StepHook] = []
         self._box_suspended = False
         self._seq = 0
         self._last_state: RobotState | None = None
         #: the exception of the backend step that faulted the rig (None: no such fault)
         self.step_error: Exception | None = None
+
+    # the scene's task and seed live on the guarded robot, so that a program's reset
+    # (replay, calibrate) shows in snapshots as much as an operator's
+    @property
+    def task(self) -> str | None:
+        return self.robot.task
+
+    @task.setter
+    def task(self, value: str | None) -> None:
+        self.robot.task = value
+
+    @property
+    def seed(self) -> int | None:
+        return self.robot.seed
+
+    @seed.setter
+    def seed(self, value: int | None) -> None:
+        self.robot.seed = value
 
     # ------------------------------------------------------------ start
     def publish_initial(self) -> None:
@@ -101,7 +120,7 @@ class RigCore:
     def tick(self) -> Snapshot:
         t0 = time.perf_counter()
         for ev in self.lease.take_events():
-            if ev.kind in ("released", "expired"):
+            if ev.kind in ("released", "expired", "revoked"):
                 self.stop_motion(f"control lease of {ev.client_id!r} {ev.kind}")
         self._advance_program()
         self._gate_images()
@@ -219,6 +238,7 @@ class RigCore:
             truth=state.truth,
             task=self.task,
             seed=self.seed,
+            resets=self.robot.resets,
             fault=self.fault,
             lease=self.lease.info().to_dict(),
             recording=self.recording_info(),
@@ -322,6 +342,17 @@ class RigCore:
             log.exception("program %r failed", p.handle.name)
             self._end_program("failed", error=exc)
 
+    def set_pace(self, pace: float) -> None:
+        """Run the loop at ``pace`` times its speed until the program ends: 0.1 to 1, and
+        below 1 on the twin only (a real robot runs in real time)."""
+        if isinstance(pace, bool) or not isinstance(pace, int | float) or not 0.1 <= pace <= 1.0:
+            raise ValueError(f"pace {pace!r} is not valid; give 0.1 to 1 (times real time)")
+        if pace < 1.0 and self.backend.kind != "twin":
+            raise ValueError(
+                f"pace {pace} is for the twin only: the {self.backend.kind} robot runs in real time"
+            )
+        self.pace = float(pace)
+
     def _end_program(
         self, status: str, *, result: Any = None, error: BaseException | None = None
     ) -> None:
@@ -329,6 +360,7 @@ class RigCore:
         if p is None:
             return
         self.program = None
+        self.pace = 1.0
         if status == "cancelled" and p.gen is not None:
             try:
                 p.gen.close()

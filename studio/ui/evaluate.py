@@ -20,15 +20,24 @@ if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
     from studio.ui.session import Session
 
+MAX_EPISODES = 1000  # rollouts per evaluation job
 KIND = "evaluate"
 NO_MODELS = "(no trained models yet)"
 
 
 def model_options(store: st.Store) -> tuple[str, ...]:
-    return tuple(
-        f"#{m.id} {m.dataset} · {m.observation_set} · {m.profile} · seed {m.seed}"
-        for m in st.list_models(store)
-    ) or (NO_MODELS,)
+    return tuple(_model_line(m) for m in st.list_models(store)) or (NO_MODELS,)
+
+
+def _model_line(m: st.Model) -> str:
+    """What tells two models apart: dataset, observations, profile, seed, steps, loss."""
+    steps = m.metrics.get("steps")
+    loss = m.metrics.get("final_loss")
+    return (
+        f"#{m.id} {m.dataset} · {m.observation_set} · {m.profile} · seed {m.seed} · "
+        f"{steps if steps is not None else '?'} steps · final loss "
+        + (f"{loss:.4g}" if isinstance(loss, int | float) else "?")
+    )
 
 
 def results_table(result: dict | None) -> str:
@@ -59,8 +68,8 @@ class EvaluatePanel:
         self.model = gui.add_dropdown("Model", models, initial_value=models[0])
         self.refresh = gui.add_button("Refresh models")
         self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
-        self.episodes = gui.add_number("Episodes", 10, step=1)
-        self.seed = gui.add_number("First test seed", 1000, step=1)
+        self.episodes = forms.integer_field(gui, "Episodes", 10, 1, MAX_EPISODES)
+        self.seed = forms.integer_field(gui, "First test seed", 1000, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch evaluation", color="green")
         self.available = gui.add_markdown("")
@@ -72,6 +81,8 @@ class EvaluatePanel:
         self.launch.on_click(lambda _: self._launch())
 
     def config(self) -> dict:
+        episodes = forms.whole_number("Episodes", self.episodes.value, 1, MAX_EPISODES)
+        test_seed = forms.whole_number("First test seed", self.seed.value, 0, forms.MAX_SEED)
         model_id = forms.option_id("Model", self.model.value, "train a model first (Train tab)")
         try:
             st.get_model(self.session.store, model_id=model_id)
@@ -80,8 +91,8 @@ class EvaluatePanel:
         return {
             "model_id": model_id,
             "task": forms.task_name(self.task.value),
-            "episodes": forms.whole_number("Episodes", self.episodes.value, 1),
-            "test_seed": forms.whole_number("First test seed", self.seed.value, 0),
+            "episodes": episodes,
+            "test_seed": test_seed,
         }
 
     def _launch(self) -> None:

@@ -77,7 +77,7 @@ def ui_studio(tmp_path_factory):
         rig=RigConfig(realtime=True, speed=6.0, lease_ttl_s=5.0),
     )
     try:  # the real job launchers (subprocesses), as sts-studio serve offers them
-        from backend.jobs.launchers import JOB_LAUNCHERS
+        from studio.job_checks import JOB_LAUNCHERS
     except ImportError:
         JOB_LAUNCHERS = {}
     studio = Studio(settings, job_launchers=JOB_LAUNCHERS).start()
@@ -108,6 +108,7 @@ def open_page(chromium, ui_studio):
 
     def make():
         ctx = chromium.new_context(viewport={"width": 1200, "height": 800})
+        ctx.set_default_timeout(120_000)  # actions on a loaded 2-core machine are slow
         contexts.append(ctx)
         page = ctx.new_page()
         load(page, ui_studio[1].url)
@@ -116,8 +117,5 @@ def open_page(chromium, ui_studio):
     yield make
     for ctx in contexts:
         ctx.close()
-    rig = ui_studio[0].rig
-    holder = rig.lease.info().holder
-    if holder is not None:  # leave the next test a free lease
-        with contextlib.suppress(Exception):
-            rig.lease.release(holder)
+    with contextlib.suppress(Exception):  # leave the next test a free lease
+        ui_studio[0].rig.lease.revoke("the test ended")

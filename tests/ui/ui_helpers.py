@@ -13,9 +13,10 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "ui"
 
 
 def load(page, url: str) -> None:
-    page.goto(url)
-    page.get_by_role("button", name="Take control").first.wait_for(timeout=60_000)
-    page.get_by_text("Rig twin").first.wait_for(timeout=30_000)
+    page.goto(url, timeout=180_000)
+    # generous: on a loaded 2-core machine the client bundle takes minutes to start
+    page.get_by_role("button", name="Take control").first.wait_for(timeout=180_000)
+    page.get_by_text("Rig twin").first.wait_for(timeout=60_000)
 
 
 def tab(page, name: str) -> None:
@@ -72,5 +73,77 @@ def wait_until(cond: Callable[[], object], timeout: float = 60.0, what: str = "c
 def shot(page, name: str) -> Path:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
-    page.screenshot(path=str(path))
+    page.screenshot(path=str(path), timeout=120_000)  # a loaded machine renders slowly
     return path
+
+
+def viser_client(app, page_opener):
+    """``(page, viser ClientHandle)``: open a page with ``page_opener()`` and find the
+    viser client (the studio's session) it became."""
+    before = set(app.sessions)
+    page = page_opener()
+    new = wait_until(lambda: set(app.sessions) - before, 30, "the page's viser client")
+    session = app.sessions[next(iter(new))]
+    wait_until(lambda: session.client.camera.image_width > 0, 120, "the page's camera")
+    page.get_by_text("Rig twin").first.wait_for(timeout=120_000)
+    page.wait_for_timeout(1000)  # let the panels settle (a loaded machine renders slowly)
+    return page, session
+
+
+def screen_point(page, client, point) -> tuple[float, float]:
+    """Where world point ``point`` (3,) m appears on the page, from the camera the
+    browser reports to viser (vertical fov, look-at and up) and the 3-D canvas's box."""
+    import numpy as np
+
+    cam = client.camera
+    eye = np.asarray(cam.position, float)
+    fwd = np.asarray(cam.look_at, float) - eye
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, np.asarray(cam.up_direction, float))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    boxes = [c.bounding_box() for c in page.locator("canvas").all()]
+    box = max((b for b in boxes if b), key=lambda b: b["width"] * b["height"])
+    d = np.asarray(point, float) - eye
+    depth = float(d @ fwd)
+    half_h = np.tan(cam.fov / 2.0)
+    ndc_x = float(d @ right) / (depth * half_h * box["width"] / box["height"])
+    ndc_y = float(d @ up) / (depth * half_h)
+    return box["x"] + (ndc_x + 1) / 2 * box["width"], box["y"] + (1 - ndc_y) / 2 * box["height"]
+
+
+def handle_axis(session, axis: int = 0):
+    """The world direction (3,) of the hand handle's arrow ``axis`` (0 x, 1 y, 2 z): the
+    gizmo is drawn in the handle's own frame (the tool's orientation)."""
+    import numpy as np
+
+    w, x, y, z = np.asarray(session.hand.handle.wxyz, float)
+    rot = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    return rot[:, axis]
+
+
+def drag_hand_handle(page, session, metres: float, *, axis: int = 0, steps: int = 10):
+    """Drag this page's hand handle with the mouse, as a person does: press on its arrow
+    ``axis`` (0.6 of the way out) and move the mouse along the arrow's screen image by
+    ``metres`` (negative: back along it). Returns the world displacement asked for (3,) m."""
+    import numpy as np
+
+    centre = np.asarray(session.hand.handle.position, float)
+    direction = handle_axis(session, axis)
+    grab = centre + 0.6 * session.hand.scale * direction
+    x0, y0 = screen_point(page, session.client, grab)
+    x1, y1 = screen_point(page, session.client, grab + metres * direction)
+    page.mouse.move(x0, y0)
+    page.wait_for_timeout(150)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(x0 + (x1 - x0) * k / steps, y0 + (y1 - y0) * k / steps)
+        page.wait_for_timeout(60)
+    page.mouse.up()
+    return metres * direction
