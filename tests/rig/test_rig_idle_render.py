@@ -15,6 +15,8 @@ import pytest
 from backend import store as st
 from backend.rig.rig import Rig, RigConfig
 
+_TOKENS: dict[int, str] = {}  # each test rig's lease token, taken as "op"
+
 
 @pytest.fixture
 def idle_rig(store: st.Store) -> Iterator[Rig]:
@@ -22,8 +24,8 @@ def idle_rig(store: st.Store) -> Iterator[Rig]:
 
     rig = Rig(lambda: TwinRobot(render=True), RigConfig(speed=4.0, lease_ttl_s=5.0), store=store)
     rig.start()
-    rig.lease.acquire("op")
-    rig.reset("GlassKnobOpen", 0, client="op")
+    _TOKENS[id(rig)] = rig.lease.acquire("op").token
+    rig.reset("GlassKnobOpen", 0, token=_TOKENS[id(rig)])
     yield rig
     rig.stop()
 
@@ -48,9 +50,9 @@ def test_idle_rig_skips_images_and_a_viewer_brings_them_back(idle_rig: Rig) -> N
 
 
 def test_unwatched_recording_still_stores_both_cameras(idle_rig: Rig, store: st.Store) -> None:
-    ep = idle_rig.start_recording(client="op", kind="raw")
+    ep = idle_rig.start_recording(token=_TOKENS[id(idle_rig)], kind="raw")
     idle_rig.wait_ticks(5)
-    ep = idle_rig.stop_recording(client="op")
+    ep = idle_rig.stop_recording(token=_TOKENS[id(idle_rig)])
     cameras = {cam for _i, cam, _fmt in st.frame_index(store, episode_id=ep.id)}
     steps = st.get_steps(store, episode_id=ep.id, images=True)
     assert cameras == {"wrist", "sts"} and len(steps) >= 4

@@ -25,6 +25,14 @@ from tests.rig.panda_rig import LED_PORT, START_JOINTS, TOOL_OFFSET, rig_toml, w
 HOST = "172.16.0.9"
 
 
+_TOKENS: dict[int, str] = {}  # each test rig's lease token, taken as "op"
+
+
+def op(rig: Rig) -> str:
+    """The lease token the test's operator got for ``rig``."""
+    return _TOKENS[id(rig)]
+
+
 @pytest.fixture
 def rigfile(tmp_path: Path) -> RigFile:
     return load_rigfile(write_rig(tmp_path, HOST))
@@ -36,7 +44,7 @@ def rig(rigfile: RigFile) -> Iterator[Rig]:
     r = Rig(lambda: PandaRobot(rigfile), config)
     r.hub.add_watcher(lambda: True)  # a viewer watches: the cameras are read every period
     r.start()
-    r.lease.acquire("op")
+    _TOKENS[id(r)] = r.lease.acquire("op").token
     yield r
     r.stop()
 
@@ -94,7 +102,7 @@ def test_state_carries_the_estimated_external_wrench(rig: Rig, arm: FakeArm) -> 
 
 
 def test_reset_moves_in_joint_space_to_the_start_joints(rig: Rig, arm: FakeArm) -> None:
-    rig.reset("GlassKnobOpen", seed=4, client="op")
+    rig.reset("GlassKnobOpen", seed=4, token=op(rig))
     assert np.allclose(arm.joint_moves[-1], START_JOINTS["GlassKnobOpen"])
     assert np.allclose(arm.q, START_JOINTS["GlassKnobOpen"])
     # stiff again, holding the start pose, the start joints as the null-space target
@@ -103,7 +111,7 @@ def test_reset_moves_in_joint_space_to_the_start_joints(rig: Rig, arm: FakeArm) 
     snap = rig.wait_ticks(1)
     assert np.allclose(snap.tool_pos, pos) and np.allclose(snap.desired_pos, pos)
     with pytest.raises(RobotError, match=r"no start joints for task 'FlatHandleClose'.*"):
-        rig.reset("FlatHandleClose", client="op")
+        rig.reset("FlatHandleClose", token=op(rig))
 
 
 def test_calibration_starts_from_its_own_start_joints(tmp_path: Path) -> None:
@@ -130,13 +138,13 @@ def test_calibration_starts_from_its_own_start_joints(tmp_path: Path) -> None:
 def test_freedrive_is_teaching_mode_and_stiff_again_where_it_was_left(
     rig: Rig, arm: FakeArm
 ) -> None:
-    rig.set_freedrive(True, client="op")
+    rig.set_freedrive(True, token=op(rig))
     assert arm.controller == "teaching"
     before = rig.wait_ticks(1).tool_pos
     arm.push([0.03, -0.02, 0.0])  # someone moves the arm by hand
     moved = rig.wait_ticks(2)
     assert moved.freedrive and np.allclose(moved.tool_pos - before, [0.03, -0.02, 0.0])
-    rig.set_freedrive(False, client="op")
+    rig.set_freedrive(False, token=op(rig))
     snap = rig.wait_ticks(2)
     assert isinstance(arm.controller, fake_panda_py.controllers.CartesianImpedance)
     assert not snap.freedrive and np.allclose(snap.desired_pos, moved.tool_pos)
@@ -147,13 +155,13 @@ def test_actions_move_the_membrane_and_the_box_refuses_a_target_outside(
     rig: Rig, arm: FakeArm
 ) -> None:
     start = rig.latest.tool_pos.copy()
-    rig.apply_action([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], client="op")  # tool +z: world down
+    rig.apply_action([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], token=op(rig))  # tool +z: world down
     snap = rig.wait_ticks(2)
     assert np.allclose(snap.tool_pos, start + [0.0, 0.0, -0.02], atol=1e-9)
     sent = len(_controls(arm))
     outside = [0.46, 0.0, 0.28]  # below the rig file's box (z >= 0.30)
     with pytest.raises(SafetyError, match="outside the workspace box"):
-        rig.set_desired_pose(outside, rig.latest.tool_quat, client="op")
+        rig.set_desired_pose(outside, rig.latest.tool_quat, token=op(rig))
     assert len(_controls(arm)) == sent  # nothing reached the robot
     assert np.allclose(rig.wait_ticks(1).tool_pos, snap.tool_pos)
 
@@ -163,19 +171,19 @@ def test_a_lost_connection_is_a_fault_until_an_explicit_recover(rig: Rig, arm: F
     snap = rig.wait_ticks(2)
     assert snap.fault is not None and "UDP receive" in snap.fault["reason"]
     with pytest.raises(RigFaulted, match="recover first"):
-        rig.apply_action([0.01, 0, 0, 0, 0, 0], client="op")
+        rig.apply_action([0.01, 0, 0, 0, 0, 0], token=op(rig))
     with pytest.raises(RobotError, match="could not reach the Panda"):
-        rig.recover(client="op")  # the cable is still out: still faulted
+        rig.recover(token=op(rig))  # the cable is still out: still faulted
     assert rig.wait_ticks(1).fault is not None
     arm.replug()
     rig.wait_ticks(2)
     assert arm.controller is None  # nothing restarted the arm on its own
-    rig.recover(client="op")
+    rig.recover(token=op(rig))
     snap = rig.wait_ticks(1)
     assert snap.fault is None and isinstance(
         arm.controller, fake_panda_py.controllers.CartesianImpedance
     )
-    rig.apply_action([0.01, 0, 0, 0, 0, 0], client="op")
+    rig.apply_action([0.01, 0, 0, 0, 0, 0], token=op(rig))
 
 
 def test_a_reflex_is_not_recovered_behind_the_operators_back(rig: Rig, arm: FakeArm) -> None:
@@ -184,15 +192,15 @@ def test_a_reflex_is_not_recovered_behind_the_operators_back(rig: Rig, arm: Fake
     assert snap.fault is not None and "reflex" in snap.fault["reason"]
     rig.wait_ticks(2)  # the rig held the arm: panda-python would have recovered on a start
     assert arm.mode == fake_panda_py.libfranka.RobotMode.kReflex and arm.recoveries == 0
-    rig.recover(client="op")
+    rig.recover(token=op(rig))
     assert arm.recoveries == 1 and rig.wait_ticks(1).fault is None
 
 
 def test_sts_mode_switches_the_leds(rig: Rig) -> None:
     led = fake_serial.PORTS[LED_PORT]
-    rig.set_sts_mode("visual", client="op")
+    rig.set_sts_mode("visual", token=op(rig))
     assert led.mode == "visual" and led.received[-1] == "V"
-    rig.set_sts_mode("tactile", client="op")
+    rig.set_sts_mode("tactile", token=op(rig))
     assert led.mode == "tactile"
 
 
@@ -203,11 +211,11 @@ def test_the_teach_program_records_a_demo_guided_by_hand(rigfile: RigFile, store
     config = RigConfig(speed=5.0, lease_ttl_s=5.0, limits=rigfile.safety_limits(), sts=rigfile.sts)
     with Rig(lambda: PandaRobot(rigfile), config, store=store) as rig:
         arm = fake_panda_py.ARMS[HOST]
-        rig.lease.acquire("op")
-        rig.reset("FlatHandleOpen", client="op")
+        _TOKENS[id(rig)] = rig.lease.acquire("op").token
+        rig.reset("FlatHandleOpen", token=op(rig))
         stop = {"now": False}
         run = rig.run_program(
-            teach_program, "FlatHandleOpen", stop=lambda: stop["now"], client="op", name="teach"
+            teach_program, "FlatHandleOpen", stop=lambda: stop["now"], token=op(rig), name="teach"
         )
         rig.wait_ticks(2)
         assert arm.controller == "teaching"  # the program put the arm in freedrive

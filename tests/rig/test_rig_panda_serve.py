@@ -32,7 +32,9 @@ def http(tmp_path: Path) -> Iterator[httpx.Client]:
         server = ServerThread(studio, config.api).start()
         try:
             with httpx.Client(base_url=server.url, timeout=30) as client:
-                assert client.post("/rig/lease", headers=OP).status_code == 200
+                lease = client.post("/rig/lease", headers=OP)
+                assert lease.status_code == 200, lease.text
+                client.headers["X-Lease-Token"] = lease.json()["token"]  # the holder's secret
                 yield client
         finally:
             server.stop()
