@@ -19,6 +19,7 @@ when the twin itself fails (also when MuJoCo finds the physics diverged and rese
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -69,6 +70,23 @@ class TwinConfig:
     spring: HingeSpring = field(default_factory=HingeSpring)
     render: bool = True
     sts_latency_frames: int = 0  # 1 = the mode change shows one frame late
+    #: STS optics preset (sim.sts.config.STS_OPTICS: "default", "real-matched"); None =
+    #: $STS_STUDIO_STS_OPTICS (``sts-studio --sts-optics``), else "default"
+    sts_optics: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.sts_optics is not None:
+            from sim.sts.config import check_sts_optics
+
+            check_sts_optics(self.sts_optics)
+
+    def sts_optics_name(self) -> str:
+        """The STS optics preset this twin uses (see ``sts_optics``)."""
+        from sim.sts.config import STS_OPTICS_ENV, check_sts_optics
+
+        if self.sts_optics is not None:
+            return self.sts_optics
+        return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or "default")
 
 
 _BAD_PHYSICS = (
@@ -494,9 +512,12 @@ class Twin:
     def sts(self):
         """The STS simulator (sim.sts), created on first use."""
         if self._sts is None:
-            from sim.sts import StsSimConfig, StsSimulator
+            from sim.sts import StsSimulator
+            from sim.sts.config import sts_optics_config
 
-            config = StsSimConfig(mode_latency_frames=self.config.sts_latency_frames)
+            config = sts_optics_config(
+                self.config.sts_optics_name(), mode_latency_frames=self.config.sts_latency_frames
+            )
             sts = StsSimulator(self.model, self.renderer, config)
             sts.reset(self._episode_seed)
             self._sts = sts

@@ -8,6 +8,7 @@ m, stiffnesses in SI units. Colours are RGB 0-255.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -17,6 +18,28 @@ Mode = Literal["visual", "tactile"]
 MODES: tuple[str, ...] = ("visual", "tactile")
 ForceSource = Literal["contact", "pad"]
 
+#: N/m, shear stiffness of the membrane's stuck patch against the camera. Mindlin's
+#: tangential stiffness of a bonded circular patch, 8 G a / (2 - nu), for a silicone gel
+#: of shear modulus G ~ 0.17 MPa (E ~ 0.5 MPa, Shore ~A15, nu ~ 0.5) and a patch radius
+#: a ~ 5 mm (the knob's and the handle's footprints). The pad joints' 1.5 kN/m shear
+#: spring is the whole finger's (membrane, 3-D printed housing and the gripper mount it
+#: sits on, in series); the camera is fixed in the housing, so it sees only the
+#: membrane's share, 1.5 / 4.5 of the pad's shear travel; the rest (1 / (1/1500 -
+#: 1/4500) = 2.25 kN/m) is the finger and its mount, which move camera and membrane
+#: together. Used by the "real-matched" optics (:meth:`StsSimConfig.matched_to_real`).
+MEMBRANE_SHEAR_STIFFNESS = 4500.0
+#: Nm/rad, torsional stiffness of the membrane's stuck patch against the camera, by the
+#: same argument: Mindlin's 16 G a^3 / 3 with G ~ 0.17 MPa and a ~ 10 mm (half the
+#: length of the flat handle's strip of contact across the membrane; the round knob
+#: turns by torsional friction only, well inside it). The pad's 0.3 Nm/rad twist spring
+#: is the finger's in series; the camera sees a third of its turn.
+MEMBRANE_TWIST_STIFFNESS = 0.9
+#: Degrees, vertical field of view of the "real-matched" optics' board camera: 90 deg
+#: across the 212 x 120 diagonal, 30.5 mm behind the membrane, so 3.9 px per mm there
+#: and the 34 x 24 mm membrane fills the middle of the image with the housing's rim
+#: around it, as in real STS footage (the model's XML camera has 36 deg, 6 px/mm).
+REAL_MATCHED_FOVY_DEG = 53.0
+
 
 @dataclass(frozen=True)
 class StsSimConfig:
@@ -24,8 +47,13 @@ class StsSimConfig:
 
     Geometry: ``dot_cols`` x ``dot_rows`` dots at ``dot_pitch_px`` (at rest, seen by
     the camera), ``dot_radius_px`` across-radius at rest, centred in the image.
+    Camera: ``camera_fovy_deg`` sets the compiled model's ``cam_fovy`` of ``camera``
+    when the simulator is built (None = keep the model's, the XML's 36 deg); the scene
+    render through the shared renderer then uses it too.
     Ray grid: ``ray_cols`` x ``ray_rows`` rays from the sensor camera through the
-    membrane; objects up to ``ray_range_m`` beyond the membrane are seen.
+    image; objects up to ``ray_range_m`` beyond the membrane are seen;
+    ``rays_on_membrane_only`` counts a hit only where the ray passes through the
+    membrane's box (a wide-angle camera sees past its edge).
     Gel: ``foundation_modulus`` (N/m^3) of the Winkler layer; ``shear_stiffness``
     (N/m) and ``twist_stiffness`` (Nm/rad) of the stuck patch, None = the pad
     joints' spring stiffness in the model; ``falloff_m`` width of the smooth decay
@@ -36,12 +64,16 @@ class StsSimConfig:
     membrane geom) or "pad" (the pad joints' spring forces).
     Image: LED-lit ``background`` with ``vignette`` (0-1 darkening at the corners),
     LED ring ``ring_colour`` of width ``ring_px``, ``dot_colour``; in tactile mode
-    the scene shows with weight ``tactile_scene_alpha`` (0 skips the GL render) and the
+    the scene shows with weight ``tactile_scene_alpha`` (0 skips the GL render), blurred
+    by a Gaussian of ``tactile_scene_blur_px`` (0 = sharp: a camera focused on the
+    membrane sees the housing's rim and the objects beyond as a glow), and the
     imprint brightens the lit gel by up to ``contact_shading`` (a fraction, reached
     smoothly over ``shading_depth_m`` of indentation); in
     visual mode the membrane adds ``visual_tint`` with weight ``visual_tint_alpha``
     and the dots show with weight ``visual_dot_alpha``; Gaussian ``noise`` (grey
     levels, std) and ``blur_sigma_px`` (0 = none).
+    The defaults are the twin's optics as they have been ("default" in
+    :data:`STS_OPTICS`); :meth:`matched_to_real` is the opt-in "real-matched" preset.
     ``mode_latency_frames``: 0 shows a mode change at the next frame, 1 one frame
     later (like the real LED link). ``seed`` seeds the image noise.
     """
@@ -55,9 +87,11 @@ class StsSimConfig:
     dot_rows: int = 10
     dot_pitch_px: float = 9.8
     dot_radius_px: float = 3.0
+    camera_fovy_deg: float | None = None
     ray_cols: int = 36
     ray_rows: int = 20
     ray_range_m: float = 0.01
+    rays_on_membrane_only: bool = False
     foundation_modulus: float = 1.2e7
     shear_stiffness: float | None = None
     twist_stiffness: float | None = None
@@ -72,6 +106,7 @@ class StsSimConfig:
     ring_px: float = 3.0
     dot_colour: tuple[float, float, float] = (150.0, 235.0, 240.0)
     tactile_scene_alpha: float = 0.06
+    tactile_scene_blur_px: float = 0.0
     contact_shading: float = 0.25
     shading_depth_m: float = 0.001
     visual_tint: tuple[float, float, float] = (200.0, 215.0, 235.0)
@@ -116,7 +151,19 @@ class StsSimConfig:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"{name} must be > 0 or None (model's pad spring), got {v}")
-        for name in ("dilation", "smoothing_m", "noise", "blur_sigma_px", "ring_px"):
+        if self.camera_fovy_deg is not None and not 0 < self.camera_fovy_deg < 180:
+            raise ConfigError(
+                f"camera_fovy_deg must be in (0, 180) deg or None (the model's), "
+                f"got {self.camera_fovy_deg}"
+            )
+        for name in (
+            "dilation",
+            "smoothing_m",
+            "noise",
+            "blur_sigma_px",
+            "ring_px",
+            "tactile_scene_blur_px",
+        ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in (
@@ -138,6 +185,84 @@ class StsSimConfig:
     def replace(self, **changes: object) -> StsSimConfig:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+    @classmethod
+    def matched_to_real(cls, **changes: object) -> StsSimConfig:
+        """The "real-matched" optics: image-space deformation like real STS footage.
+
+        Opt-in, NOT the default. What it changes against the default, and why: the
+        twin's dots moved 1.1-1.4 pitches (p95) where real footage moves 0.26-0.57.
+
+        - the camera: a wide-angle board camera, fovy 36 -> 53 deg
+          (:data:`REAL_MATCHED_FOVY_DEG`, 3.9 px/mm at the membrane instead of 6), set
+          on the compiled model, the XML untouched;
+        - 150 dots at 8.6 px (15 x 10, radius 2.7 px; the processor measures 8.4-8.5
+          px, within 20 % of the real sensor's 7.0-7.7 px, DESIGN.md section 4) where
+          the default draws 200 at 9.8 px, a grid printed 2.2 mm apart;
+        - a finer ray grid, 48 x 28, counted only where the rays pass through the
+          membrane (the wide view sees past its edge);
+        - the stuck patch's shear and twist stiffness against the camera are the
+          membrane's own (:data:`MEMBRANE_SHEAR_STIFFNESS` 4500 N/m,
+          :data:`MEMBRANE_TWIST_STIFFNESS` 0.9 Nm/rad) instead of the pad joints'
+          springs: those are the whole finger's compliance in series, and the camera
+          sits in the housing and sees only the membrane's share (a third);
+        - the faint tactile scene out of focus (``tactile_scene_blur_px`` 4: its sharp
+          housing edges would read as dots).
+
+        The mechanics (pad springs, gel modulus) are unchanged. Measured on the
+        twin's tasks: markers move a third as far (p95 0.35-0.68 pitch in 3 of 4
+        tasks) and tracking improves (tracked share 0.74-0.87 -> 0.94-0.98).
+
+        Why it is not the default: force sensing gets worse. The calibration's R^2 of
+        F~z falls from 0.987 to 0.953, and the force-matched F~z error on the close
+        tasks rises from about 0.2 to 0.269 (GlassKnobClose), failing the replay
+        workflow's < 0.2 bound. Until the force mapping is refitted for these optics,
+        the default keeps today's.
+
+        changes: further fields to set on top of the preset (e.g. ``seed``).
+        """
+        preset: dict[str, object] = {
+            "camera_fovy_deg": REAL_MATCHED_FOVY_DEG,
+            "dot_cols": 15,
+            "dot_rows": 10,
+            "dot_pitch_px": 8.6,
+            "dot_radius_px": 2.7,
+            "ray_cols": 48,
+            "ray_rows": 28,
+            "rays_on_membrane_only": True,
+            "shear_stiffness": MEMBRANE_SHEAR_STIFFNESS,
+            "twist_stiffness": MEMBRANE_TWIST_STIFFNESS,
+            "tactile_scene_blur_px": 4.0,
+        }
+        preset.update(changes)
+        return cls(**preset)  # type: ignore[arg-type]
+
+
+#: The twin's named STS optics presets: name -> a function of field changes giving the
+#: config. "default" is :class:`StsSimConfig`'s defaults (today's optics);
+#: "real-matched" is :meth:`StsSimConfig.matched_to_real` (opt-in, see its docstring).
+STS_OPTICS: dict[str, Callable[..., StsSimConfig]] = {
+    "default": StsSimConfig,
+    "real-matched": StsSimConfig.matched_to_real,
+}
+#: Environment variable naming the optics preset of twins whose config names none
+#: (set by ``sts-studio --sts-optics NAME``, inherited by the jobs it starts).
+STS_OPTICS_ENV = "STS_STUDIO_STS_OPTICS"
+
+
+def check_sts_optics(name: str) -> str:
+    """Return ``name`` if it names an STS optics preset, else raise ConfigError listing them."""
+    if name not in STS_OPTICS:
+        raise ConfigError(
+            f"unknown STS optics preset {name!r}; valid presets: {', '.join(STS_OPTICS)}"
+        )
+    return name
+
+
+def sts_optics_config(name: str, **changes: object) -> StsSimConfig:
+    """The STS config of optics preset ``name`` with ``changes`` on top (ConfigError for an
+    unknown name, listing the valid ones)."""
+    return STS_OPTICS[check_sts_optics(name)](**changes)
 
 
 def check_mode(mode: str) -> str:

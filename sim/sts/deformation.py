@@ -5,7 +5,8 @@ Per frame (all lengths m, tool frame, membrane rest plane z = 0):
 1. gap field h (R,) from ``mj_multiRay``: rays from the sensor camera through a
    coarse grid of membrane points, robot geoms excluded; h = tool z of the first hit
    (< 0 where the object is pushed into the rest plane), +inf where nothing is within
-   ``ray_range_m`` beyond the membrane;
+   ``ray_range_m`` beyond the membrane (or, with ``rays_on_membrane_only``, where the
+   ray passes outside the membrane);
 2. elastic-foundation (Winkler) solve: the indenter depth d with
    ``k_w * A * sum(max(0, d - h)) = F_n`` gives the indentation w = max(0, d - h)
    (so the indented volume is F_n / k_w, whatever the object's shape);
@@ -166,6 +167,15 @@ class DeformationModel:
         step_y = self.cells[c.ray_cols, 1] - self.cells[0, 1]
         self.cell_area = abs(float(step_x * step_y))
         self.cell_step = float(max(abs(step_x), abs(step_y)))
+        # a wide-angle camera sees past the membrane's edge: with rays_on_membrane_only,
+        # only rays through the membrane (its box's half-extents in the tool plane) can
+        # find an object that indents it
+        half = model.geom_size[geo.membrane_id][:2]
+        self.on_membrane = (
+            (np.abs(self.cells[:, :2]) <= half).all(axis=1)
+            if c.rays_on_membrane_only
+            else np.ones(len(self.cells), bool)
+        )
         self.geomgroup = geo.ray_geomgroup(model)
         self._geomid = np.zeros(len(self.cells), np.int32)
         self._dist = np.zeros(len(self.cells))
@@ -197,6 +207,8 @@ class DeformationModel:
         )  # fmt: skip
         hit = (self._geomid >= 0) & (self._dist >= 0) & (self._dist <= self.cutoff)
         hit &= np.isfinite(self._dist)
+        if self.config.rays_on_membrane_only:
+            hit &= self.on_membrane
         z = self.geo.cam_in_tool_pos[2] + self._dist * self.ray_dirs_tool[:, 2]
         return np.where(hit, z, np.inf)
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import collections
 from typing import Any
 
+import cv2
 import mujoco
 import numpy as np
 
@@ -50,6 +51,13 @@ class StsSimulator:
                 f"{c.width}x{c.height}; make mujoco.Renderer(model, {c.height}, {c.width})"
             )
         self.model = model
+        if c.camera_fovy_deg is not None:
+            # the preset's camera, on the compiled model (the XML keeps its default): the
+            # geometry below and the scene render both read model.cam_fovy
+            cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, c.camera)
+            if cam < 0:
+                raise ConfigError(f"the model has no camera named {c.camera!r}; the STS needs it")
+            model.cam_fovy[cam] = c.camera_fovy_deg
         self.geometry = SensorGeometry.from_model(model, c)
         self.springs = PadSprings(model)
         k = self.springs.stiffness
@@ -115,6 +123,8 @@ class StsSimulator:
             use_scene = self.view is not None and c.tactile_scene_alpha > 0
             faint = FAINT_STILL  # the scene shows at a few per cent: re-render when it moved
             scene = self.view.render(data, faint) if use_scene else None  # type: ignore[union-attr]
+            if scene is not None and c.tactile_scene_blur_px > 0:
+                scene = cv2.GaussianBlur(scene, (0, 0), c.tactile_scene_blur_px)
             img = self.drawer.tactile(
                 deform.dots_px, deform.dots_radius_px, scene, deform.indentation
             )

@@ -1,0 +1,136 @@
+"""The twin's named STS optics presets: "default" is today's optics, bit for bit;
+"real-matched" (opt-in) sees the real sensor's dot grid and moves it less."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim.sts.config import (
+    MEMBRANE_SHEAR_STIFFNESS,
+    MEMBRANE_TWIST_STIFFNESS,
+    STS_OPTICS,
+    STS_OPTICS_ENV,
+    StsSimConfig,
+    sts_optics_config,
+)
+from sim.sts.rig import ContactRig
+from sim.sts.simulator import StsSimulator
+from sim.twin import Q_SEED, TwinConfig
+from studio.configs import ConfigError
+
+#: The default optics as main had them before the presets existed; the default config
+#: must keep every one of them (so its frames and readings stay bit-identical).
+TODAY = {
+    "dot_cols": 20,
+    "dot_rows": 10,
+    "dot_pitch_px": 9.8,
+    "dot_radius_px": 3.0,
+    "camera_fovy_deg": None,  # the XML camera's 36 deg
+    "ray_cols": 36,
+    "ray_rows": 20,
+    "rays_on_membrane_only": False,
+    "shear_stiffness": None,  # the pad joints' springs
+    "twist_stiffness": None,
+    "tactile_scene_blur_px": 0.0,
+}
+#: px, the real sensor's dot pitch (DESIGN.md section 4), +-20 %
+REAL_PITCH = (0.8 * 7.0, 1.2 * 7.7)
+
+
+def test_the_default_config_is_todays_optics(monkeypatch):
+    monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
+    default = StsSimConfig()
+    assert {k: getattr(default, k) for k in TODAY} == TODAY
+    assert STS_OPTICS["default"]() == default == sts_optics_config("default")
+    assert TwinConfig().sts_optics_name() == "default"
+
+
+def test_the_preset_carries_every_optics_change():
+    c = StsSimConfig.matched_to_real(seed=5)
+    assert (c.dot_cols * c.dot_rows, c.dot_pitch_px, c.dot_radius_px) == (150, 8.6, 2.7)
+    assert (c.ray_cols, c.ray_rows, c.camera_fovy_deg) == (48, 28, 53.0)
+    assert c.rays_on_membrane_only and c.tactile_scene_blur_px == 4.0
+    assert (c.shear_stiffness, c.twist_stiffness) == (
+        MEMBRANE_SHEAR_STIFFNESS,
+        MEMBRANE_TWIST_STIFFNESS,
+    )
+    assert c.seed == 5 and sts_optics_config("real-matched", seed=5) == c
+    # nothing else differs from the default (the mechanics stay as they are)
+    changed = {
+        f.name
+        for f in dataclasses.fields(StsSimConfig)
+        if getattr(c, f.name) != getattr(StsSimConfig(seed=5), f.name)
+    }
+    assert changed == set(TODAY) - {"dot_rows"}  # 10 rows in both
+
+
+def test_an_unknown_preset_lists_the_valid_ones(monkeypatch):
+    for build in (lambda: sts_optics_config("bogus"), lambda: TwinConfig(sts_optics="bogus")):
+        with pytest.raises(ConfigError, match="valid presets: default, real-matched"):
+            build()
+    monkeypatch.setenv(STS_OPTICS_ENV, "bogus")
+    with pytest.raises(ConfigError, match="valid presets: default, real-matched"):
+        TwinConfig().sts_optics_name()
+
+
+def test_the_twins_default_sensor_draws_todays_frames(sphere_rig, monkeypatch):
+    """The twin's sensor, built through the preset registry, draws the same frames as a
+    sensor with today's values set explicitly, and leaves the XML camera alone."""
+    monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
+    twin = sphere_rig.twin
+    twin.reset_to_joints(Q_SEED)
+    sphere_rig.move_to(np.array([0.0, 0.0, 0.008, 0.0, 0.0, 0.0]))
+    sphere_rig.step(6)
+    twin._sts = None  # built anew from the twin's (default) config
+    explicit = StsSimulator(
+        sphere_rig.model,
+        twin.renderer,
+        StsSimConfig(**TODAY),  # type: ignore[arg-type]
+    )
+    twins = twin.sts  # reset from the twin's episode seed
+    explicit.reset(twin._episode_seed)
+    cam = mujoco.mj_name2id(sphere_rig.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
+    assert sphere_rig.model.cam_fovy[cam] == 36.0
+    for _ in range(3):
+        sphere_rig.step()
+        a = twins.render(sphere_rig.data, "tactile")
+        b = explicit.render(sphere_rig.data, "tactile")
+        assert np.array_equal(a, b)
+    twin._sts = None
+
+
+@pytest.fixture(scope="module")
+def matched_rig():
+    """A rig of its own: the preset sets the compiled model's camera field of view."""
+    rig = ContactRig("sphere")
+    yield rig
+    rig.twin.close()
+
+
+def _press_and_shear(p):
+    p.frames(3)
+    rest = p.reading
+    p.press(0.010)
+    p.go(np.array([0.003, 0.0, 0.010, 0.0, 0.0, 0.0]), steps=3)
+    return rest, p.reading
+
+
+def test_the_preset_sees_the_real_grid_and_moves_it_less(press, matched_rig):
+    rig = matched_rig
+    rig.twin.reset_to_joints(Q_SEED)
+    rig.move_to(np.zeros(6))
+    sensor = StsSimulator(rig.model, rig.twin.renderer, StsSimConfig.matched_to_real(seed=3))
+    cam = mujoco.mj_name2id(rig.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
+    assert rig.model.cam_fovy[cam] == 53.0
+    rest, pressed = _press_and_shear(type(press)(rig, sensor))
+    assert 140 <= rest.n_markers <= 160
+    assert REAL_PITCH[0] <= rest.pitch_px <= REAL_PITCH[1]
+    _, pressed_default = _press_and_shear(press)
+    matched, default = pressed.deformation, pressed_default.deformation
+    assert matched is not None and default is not None
+    assert 0 < matched.disp_p95_px < default.disp_p95_px
+    assert matched.disp_p95_pitch < default.disp_p95_pitch
