@@ -22,24 +22,28 @@ COMMANDS = [
         config="backend.workflows.cli:CollectConfig",
         run="backend.workflows.cli:run_collect",
         help="teach N scripted raw demos of a task on the twin and store them as a dataset",
+        twin=True,
     ),
     Command(
         name="calibrate",
         config="backend.workflows.cli:CalibrateConfig",
         run="backend.workflows.cli:run_calibrate",
         help="run the autonomous calibration on the twin, fit it and (by default) accept it",
+        twin=True,
     ),
     Command(
         name="replay",
         config="backend.workflows.cli:ReplayConfig",
         run="backend.workflows.cli:run_replay",
         help="replay a dataset of raw demos (force-matched or not, with mode labels) into a new dataset",
+        twin=True,
     ),
     Command(
         name="experiment replay-fm",
         config="backend.workflows.experiment:ReplayFmConfig",
         run="backend.workflows.experiment:run",
         help="replay success and force error with and without force matching, per task",
+        twin=True,
     ),
     Command(
         name="rig check",

@@ -16,6 +16,7 @@ COMMANDS = [
         config="models.cli_eval:EvalConfig",
         run="models.cli_eval:run",
         help="roll a trained policy out on the twin (each rollout stored as an episode)",
+        twin=True,
     ),
     Command(
         name="bench train",

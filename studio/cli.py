@@ -59,6 +59,30 @@ def _resolve(spec: str) -> typing.Any:
     return getattr(importlib.import_module(module), attr)
 
 
+#: argparse dest of ``--sts-optics`` (no config has a field of this name)
+STS_OPTICS_DEST = "_sts_optics"
+
+
+def _sts_optics_name(name: str) -> str:
+    """argparse type of ``--sts-optics``: the name, or an error listing the valid ones."""
+    from sim.sts.config import check_sts_optics
+
+    try:
+        return check_sts_optics(name)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _set_sts_optics(name: str | None) -> None:
+    """Make ``name`` the STS optics preset of every twin this process (and the jobs it
+    starts) builds without naming one; None leaves it as it is."""
+    if name is None:
+        return
+    from sim.sts.config import STS_OPTICS_ENV, check_sts_optics
+
+    os.environ[STS_OPTICS_ENV] = check_sts_optics(name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -85,8 +109,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     config_cls = _resolve(chosen.config)
     parser = argparse.ArgumentParser(prog=f"sts-studio {chosen.name}", description=chosen.help)
     add_config_arguments(parser, config_cls)
+    if chosen.twin:
+        parser.add_argument(
+            "--sts-optics",
+            dest=STS_OPTICS_DEST,
+            metavar="NAME",
+            type=_sts_optics_name,
+            default=None,
+            help="the twin's STS optics preset: default (today's) or real-matched (image "
+            "deformation like real STS footage, weaker force sensing; see "
+            "sim.sts.config.StsSimConfig.matched_to_real); also for the jobs it starts "
+            "(default: $STS_STUDIO_STS_OPTICS, else default)",
+        )
     ns = parser.parse_args(args)
     try:
+        if chosen.twin:
+            _set_sts_optics(getattr(ns, STS_OPTICS_DEST))
         config = config_from_namespace(config_cls, ns)
         result = _resolve(chosen.run)(config)
     except ConfigError as exc:

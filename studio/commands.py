@@ -10,6 +10,7 @@ COMMANDS = [
         config="studio.serve:ServeConfig",
         run="studio.serve:run",
         help="start the rig, the HTTP API (127.0.0.1:8000) and the browser UI (port 8080)",
+        twin=True,
     ),
     Command(
         name="bench ui",

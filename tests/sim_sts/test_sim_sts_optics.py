@@ -20,6 +20,7 @@ from sim.sts.config import (
 from sim.sts.rig import ContactRig
 from sim.sts.simulator import StsSimulator
 from sim.twin import Q_SEED, TwinConfig
+from studio.cli import _set_sts_optics, main
 from studio.configs import ConfigError
 
 #: The default optics as main had them before the presets existed; the default config
@@ -75,6 +76,21 @@ def test_an_unknown_preset_lists_the_valid_ones(monkeypatch):
     monkeypatch.setenv(STS_OPTICS_ENV, "bogus")
     with pytest.raises(ConfigError, match="valid presets: default, real-matched"):
         TwinConfig().sts_optics_name()
+
+
+def test_the_command_line_option_names_the_twins_preset(monkeypatch, capsys):
+    monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
+    with pytest.raises(SystemExit) as exc:
+        main(["replay", "--sts-optics", "bogus"])
+    assert exc.value.code == 2
+    assert "valid presets: default, real-matched" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["experiment", "replay-fm", "--sts-optics", "real-matched", "--help"])
+    assert "--sts-optics" in capsys.readouterr().out
+    monkeypatch.setenv(STS_OPTICS_ENV, "default")  # restored after the test
+    _set_sts_optics("real-matched")
+    assert TwinConfig().sts_optics_name() == "real-matched"
+    assert TwinConfig(sts_optics="default").sts_optics_name() == "default"
 
 
 def test_the_twins_default_sensor_draws_todays_frames(sphere_rig, monkeypatch):
