@@ -32,7 +32,7 @@ def test_a_saved_dataset_exports_as_lerobot_from_the_review_tab(open_page, ui_st
     out = studio.data_dir / "exports" / "knob-rollouts-lerobot"
     wait_until(lambda: (out / "meta" / "info.json").is_file(), 120, "the export folder")
     wait_text(page, "succeeded", timeout=30)
-    wait_text(page, "knob-rollouts-lerobot`", timeout=10)  # the form names what it wrote
+    wait_text(page, "knob-rollouts-lerobot", timeout=10)  # the form names what it wrote
     shot(page, "review-dataset-export")
     click(page, "Export dataset")
     wait_text(page, "already exists", timeout=10)

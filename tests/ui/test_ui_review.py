@@ -68,6 +68,7 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     wait_until(
         lambda: st.get_episode(studio.store, episode_id=episode_id).status == "complete", 10, "res"
     )
-    click(page, "Export")
+    # exact: the dataset export form below has an "Export dataset" button
+    page.get_by_role("button", name="Export", exact=True).filter(visible=True).first.click()
     wait_text(page, "exported to", timeout=20)
     assert (studio.data_dir / "exports" / f"episode-{episode_id:06d}").is_dir()
