@@ -7,7 +7,7 @@ import re
 
 import pytest
 from playwright.sync_api import expect
-from ui_helpers import choose, click, field, fill, shot, tab, wait_text, wait_until
+from ui_helpers import choose, click, field, fill, scripted_demo, shot, tab, wait_text, wait_until
 
 from backend import store as st
 
@@ -52,12 +52,7 @@ def test_teach_replay_with_mode_switch_and_review(open_page, ui_studio):
     wait_text(page, "You hold control")
 
     # Teach: the twin's virtual human does a demo
-    tab(page, "Teach")
-    click(page, "Scripted demo (virtual human)")
-    page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
-        timeout=120_000
-    )
-    raw = st.list_episodes(store, kind="raw", limit=1).items[0]
+    raw = scripted_demo(page, store)
     assert raw.status == "complete" and raw.step_count > 10
     shot(page, "cycle-1-taught")
 

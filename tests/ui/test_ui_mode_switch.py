@@ -10,7 +10,7 @@ import re
 import time
 
 import pytest
-from ui_helpers import choose, click, shot, tab, viser_client, wait_text
+from ui_helpers import choose, click, scripted_demo, shot, tab, viser_client, wait_text
 
 from backend import store as st
 from backend.workflows.cli import _copied_switch
@@ -30,12 +30,7 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     page, session = viser_client(service.app, open_page)
     click(page, "Take control")
     wait_text(page, "You hold control")
-    tab(page, "Teach")
-    click(page, "Scripted demo (virtual human)")
-    page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
-        timeout=120_000
-    )
-    raw = st.list_episodes(store, kind="raw", limit=1).items[0]
+    raw = scripted_demo(page, store)
 
     speed = rig.config.speed
     rig.config = dataclasses.replace(rig.config, speed=1.0)  # the twin in real time ...

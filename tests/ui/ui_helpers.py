@@ -4,6 +4,7 @@ to what is visible)."""
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -147,3 +148,16 @@ def drag_hand_handle(page, session, metres: float, *, axis: int = 0, steps: int 
         page.wait_for_timeout(60)
     page.mouse.up()
     return metres * direction
+
+
+def scripted_demo(page, store):
+    """Teach a raw demo with the twin's virtual human from the Teach tab (control already
+    held) and return its episode once the panel names it."""
+    from backend import store as st
+
+    tab(page, "Teach")
+    click(page, "Scripted demo (virtual human)")
+    page.get_by_text(re.compile(r"Raw demo \d+")).filter(visible=True).first.wait_for(
+        timeout=120_000
+    )
+    return st.list_episodes(store, kind="raw", limit=1).items[0]
