@@ -25,7 +25,7 @@ from models.policy import Policy
 from models.profiles import PROFILES, get_profile
 from models.synthetic import make_episodes
 from models.trainer import Progress, Trainer
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 BENCH_OBSERVATIONS = (WRIST_RGB, STS_RGB, REL_POSE)

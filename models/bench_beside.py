@@ -34,7 +34,7 @@ from typing import Any
 
 from backend.jobs.resources import job_environment, job_threads
 from backend.rig.idlebench import running_studio
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

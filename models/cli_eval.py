@@ -19,8 +19,8 @@ from backend.store import models as store_models
 from models.errors import ModelsError
 from models.evaluate import evaluate
 from models.policy import Policy
+from sim.configs import ConfigError
 from sim.tasks import TASKS
-from studio.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

@@ -22,7 +22,7 @@ from models.profiles import PROFILES
 from models.request import TrainRequest
 from models.run_training import train_from_store
 from models.trainer import Progress
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

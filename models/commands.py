@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from studio.commandtable import Command
+from sim.configs import Command
 
 COMMANDS = [
     Command(

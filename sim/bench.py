@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """Command-line rows of the twin (see studio/cli.py)."""
 
-from studio.commandtable import Command
+from sim.configs import Command
 
 COMMANDS = [
     Command(

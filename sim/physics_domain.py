@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 if TYPE_CHECKING:
     from sim.twin import Twin

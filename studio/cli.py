@@ -16,12 +16,11 @@ import sys
 import typing
 from collections.abc import Sequence
 
-from studio.commandtable import Command
-from studio.configs import ConfigError, add_config_arguments, config_from_namespace
+from sim.configs import Command, ConfigError
+from studio.cli_options import add_config_arguments, config_from_namespace
 
 COMMAND_MODULES = (
     "sim.commands",
-    "sim.sts.commands",
     "backend.sts.commands",
     "backend.commands",
     "backend.interop.commands",

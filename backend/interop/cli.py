@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 
 def _store(data: Path | None):

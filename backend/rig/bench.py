@@ -19,7 +19,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 TARGETS = {"stream_hz": (">=", 9.5), "tick_ms_p95": ("<=", 50.0), "action_rtt_ms": ("<=", 20.0)}
 

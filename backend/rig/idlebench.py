@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 TARGET_PERCENT = 5.0
 

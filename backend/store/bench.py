@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

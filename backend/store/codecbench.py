@@ -34,7 +34,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

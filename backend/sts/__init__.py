@@ -8,7 +8,10 @@ One pipeline for the simulated sensor and real STS recordings (DESIGN.md section
 - :mod:`backend.sts.tracker`: reference, dead-band, tracking, outlier rejection, low-pass;
 - :mod:`backend.sts.wrench`: F~ = (Fx, Fy, Fz, tau_z) and the contact flag;
 - :mod:`backend.sts.processor`: :class:`StsProcessor`, the per-frame entry point;
-- :mod:`backend.sts.analyze`: ``sts-studio sts analyze``; :mod:`backend.sts.bench`: timing.
+- :mod:`backend.sts.analyze`: ``sts-studio sts analyze``;
+- :mod:`backend.sts.sweeps`: scripted press / shear / twist sweeps of the twin's finger
+  against a fixed object (:mod:`sim.sts.rig`), processed by the pipeline;
+  :mod:`backend.sts.sensor_bench`: ``sts-studio bench sensor`` (speed and F~ fidelity).
 
 This package file imports nothing heavy so the command table stays fast to load.
 """

@@ -25,7 +25,7 @@ from backend.sts.errors import FrameFormatError, StsError
 from backend.sts.frames import VALID_SOURCES, iter_frames, read_homography, read_image
 from backend.sts.processor import StsProcessor, StsReading
 from backend.sts.statistics import summarise
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 #: Names of :data:`backend.sts.config.PRESETS` offered on the command line.
 SensorName = Literal["sim", "real"]

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 Homography = tuple[
     tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]

@@ -19,8 +19,8 @@ import numpy as np
 from backend.workflows.calibration import Calibration, fit_calibration
 from backend.workflows.headless import wrench4
 from backend.workflows.plots import scatter_fit_png
+from sim.configs import ConfigError
 from sim.transforms import compose_tool_delta, tool_delta_between
-from studio.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

@@ -17,7 +17,7 @@ from typing import Literal, cast
 
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

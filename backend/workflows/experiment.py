@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 
 @dataclass

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from backend.workflows.headless import pose7
+from sim.configs import ConfigError
 from sim.tasks import MAX_STEPS, EpisodeJudge, get_task
-from studio.configs import ConfigError
 
 
 @dataclass(frozen=True)

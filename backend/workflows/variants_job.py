@@ -52,7 +52,7 @@ def raw_ids_of(store: st.Store, dataset: str) -> list[int]:
 def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
     from backend.workflows.cli import _copied_switch, replay_dataset
     from backend.workflows.headless import HeadlessRig
-    from studio.configs import ConfigError
+    from sim.configs import ConfigError
 
     cfg = dict(job.config)
     variant = cfg.get("variant")

@@ -8,11 +8,13 @@
 - :mod:`sim.sts.scene_view`: the sensor camera's MuJoCo render, membrane hidden;
 - :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``;
 - :mod:`sim.sts.rig`: the twin's arm (impedance control) in front of a fixed sphere or
-  plate; :mod:`sim.sts.sweeps`: scripted press / shear / twist sweeps;
-  :mod:`sim.sts.bench`: ``sts-studio bench sensor``.
+  plate (the scripted sweeps and ``sts-studio bench sensor`` that drive it through the
+  STS pipeline live one layer up, in :mod:`backend.sts.sweeps` and
+  :mod:`backend.sts.sensor_bench`).
 
-``StsSimulator`` and ``StsSimConfig`` are imported lazily so that loading the command
-table (``sim.sts.commands``) stays fast.
+May import: ``sim`` only (never ``backend``, ``models`` or ``studio``).
+``StsSimulator`` and ``StsSimConfig`` are imported lazily so that ``import sim.sts``
+stays fast.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 Mode = Literal["visual", "tactile"]
 MODES: tuple[str, ...] = ("visual", "tactile")

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim.configs import ConfigError
 from sim.sts.config import StsSimConfig
-from studio.configs import ConfigError
 
 log = logging.getLogger(__name__)
 

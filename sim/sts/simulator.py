@@ -20,13 +20,13 @@ import cv2
 import mujoco
 import numpy as np
 
+from sim.configs import ConfigError
 from sim.sts.config import StsSimConfig, check_mode
 from sim.sts.deformation import Deformation, DeformationModel
 from sim.sts.drawing import FrameDrawer
 from sim.sts.forces import PadSprings, PadWrench, contact_wrench
 from sim.sts.geometry import SensorGeometry
 from sim.sts.scene_view import FAINT_STILL, SceneView
-from studio.configs import ConfigError
 
 
 class StsSimulator:

@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 TARGETS = {"ui_tick_ms_p95": ("<=", 50.0), "ui_hz": (">=", 9.0)}
 CHROMIUM = "/usr/bin/chromium"

@@ -22,7 +22,7 @@ from backend.workflows.calibrate import (
     calibration_program,
     store_calibration,
 )
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 from studio.ui import forms
 
 if TYPE_CHECKING:

@@ -142,7 +142,7 @@ def test_the_readme_commands_for_a_real_panda_parse_with_the_example_file() -> N
     import re
 
     from studio.cli import _resolve, all_commands
-    from studio.configs import add_config_arguments, config_from_namespace
+    from studio.cli_options import add_config_arguments, config_from_namespace
 
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("## On a real Panda") :]

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from backend.server import ServerThread
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 from studio.serve import ServeConfig, build_studio
 from tests.fakes import fake_panda_py
 from tests.rig.panda_rig import write_rig

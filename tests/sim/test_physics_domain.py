@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from sim import physics_domain as pd
+from sim.configs import ConfigError
 from sim.twin import Twin, TwinConfig
-from studio.configs import ConfigError
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import pytest
 
 from backend.sts.markers import MarkerDetector, grid_regularity
 from backend.sts.processor import StsProcessor
+from sim.configs import ConfigError
 from sim.sts.config import StsSimConfig
 from sim.sts.rig import OBJECT_GEOM
 from sim.sts.simulator import StsSimulator
-from studio.configs import ConfigError
 
 
 def looks_tactile(image: np.ndarray) -> bool:

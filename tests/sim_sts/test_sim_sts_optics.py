@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from sim.configs import ConfigError
 from sim.sts.config import (
     MEMBRANE_SHEAR_STIFFNESS,
     MEMBRANE_TWIST_STIFFNESS,
@@ -21,7 +22,6 @@ from sim.sts.rig import ContactRig
 from sim.sts.simulator import StsSimulator
 from sim.twin import Q_SEED, TwinConfig
 from studio.cli import _set_sts_optics, main
-from studio.configs import ConfigError
 
 #: The default optics as main had them before the presets existed; the default config
 #: must keep every one of them (so its frames and readings stay bit-identical).

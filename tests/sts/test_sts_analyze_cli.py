@@ -10,7 +10,6 @@ import cv2
 import numpy as np
 import pytest
 
-from backend.sts.bench import time_processing
 from backend.sts.config import PRESETS
 from backend.sts.processor import StsProcessor
 from studio.cli import main
@@ -151,12 +150,6 @@ def test_homography_file_is_read_and_a_bad_one_refused(real_sensor, tmp_path, ca
     with pytest.raises(SystemExit) as info:
         run_cli(capsys, str(folder), "--sensor", "real", "--homography", str(bad))
     assert info.value.code == 2 and "3x3" in capsys.readouterr().err
-
-
-def test_time_processing_reports_a_median_in_ms(sensor):
-    frames = press_sequence(sensor, n=4)
-    ms = time_processing(frames)
-    assert np.isfinite(ms) and ms > 0
 
 
 def test_a_stored_config_file_drives_the_analysis(real_sensor, tmp_path, capsys):

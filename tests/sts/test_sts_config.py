@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from backend.sts.config import PRESETS, StsConfig, preset
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 
 def test_defaults_are_the_design_numbers():

@@ -1,6 +1,7 @@
 """Typed configs turned into command-line options.
 
-Every ``sts-studio`` subcommand takes one dataclass config. Its fields become
+Every ``sts-studio`` subcommand takes one dataclass config (declared as in
+:mod:`sim.configs`). Its fields become
 options (``foo_bar`` -> ``--foo-bar``); field metadata may carry ``help`` and
 ``positional=True``. Supported field types: ``int``, ``float``, ``str``,
 ``bool`` (``--x`` / ``--no-x``), ``pathlib.Path``, ``Literal[...]`` (choices),
@@ -18,9 +19,9 @@ import typing
 from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
 
+from sim.configs import ConfigError
 
-class ConfigError(ValueError):
-    """A config value is invalid; the message says what would be valid."""
+__all__ = ["ConfigError", "add_config_arguments", "config_from_namespace"]
 
 
 def _unwrap_optional(tp: Any) -> tuple[Any, bool]:

@@ -5,7 +5,7 @@ Timing (median ms per frame, this machine): ``visual_ms`` and ``tactile_ms`` are
 ``processing_ms`` is backend/sts's :class:`StsProcessor` on the tactile frames.
 Fidelity: R^2 of the processed F~ against K e of the twin's impedance controller
 (tool frame) over scripted sweeps against a fixed glass-knob-like sphere
-(:mod:`sim.sts.sweeps`): normal (F~z vs K e_z over presses, two-segment piecewise
+(:mod:`backend.sts.sweeps`): normal (F~z vs K e_z over presses, two-segment piecewise
 linear, continuous, first segment through the origin), shear_x / shear_y (F~x, F~y vs
 K e_x, K e_y in stuck shear, linear), torque (tau~z vs K e_rz over twists, linear).
 ``saturated_frames`` counts the frames in which a bound of the gel model acted
@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from studio.configs import ConfigError
+from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -98,10 +98,10 @@ def r2_piecewise(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
 def _measure(cfg: SensorBenchConfig) -> dict:
     from backend.sts.processor import StsProcessor
+    from backend.sts.sweeps import SweepLog, SweepRunner, axis
     from sim.sts.config import StsSimConfig
     from sim.sts.rig import ContactRig
     from sim.sts.simulator import StsSimulator
-    from sim.sts.sweeps import SweepLog, SweepRunner, axis
 
     t_start = time.perf_counter()
     rig = ContactRig(cfg.obj)
