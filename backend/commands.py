@@ -7,14 +7,14 @@ from sim.configs import Command
 COMMANDS = [
     Command(
         name="bench store",
-        config="backend.store.bench:BenchStoreConfig",
-        run="backend.store.bench:run",
+        config="backend.workflows.store_bench:BenchStoreConfig",
+        run="backend.workflows.store_bench:run",
         help="time recording a step and reading an episode in the SQLite store",
     ),
     Command(
         name="bench codecs",
-        config="backend.store.codecbench:BenchCodecsConfig",
-        run="backend.store.codecbench:run",
+        config="backend.workflows.codec_bench:BenchCodecsConfig",
+        run="backend.workflows.codec_bench:run",
         help="size, speed and F~ error of frame codecs on recorded twin episodes",
     ),
     Command(

@@ -60,15 +60,9 @@ from backend.store.jobs import (
     update_job,
 )
 from backend.store.models import get_model, list_models, register_model
-from backend.store.recording import (
-    INTERRUPTED,
-    abort_episode,
-    append_step,
-    begin_episode,
-    finish_episode,
-    recover_interrupted,
-)
+from backend.store.recording import abort_episode, append_step, begin_episode, finish_episode
 from backend.store.records import Calibration, Dataset, Episode, Frame, Job, Model, Page, Step
+from backend.store.recovery import INTERRUPTED, recover_interrupted
 from backend.store.schema import SCHEMA_VERSION
 from backend.store.steps import frame_index, get_frame, get_steps
 

@@ -21,7 +21,7 @@ from typing import Literal
 
 import sqlite_utils
 
-from backend.store import schema
+from backend.store import recovery, schema
 from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClosed
 
 log = logging.getLogger(__name__)
@@ -78,7 +78,7 @@ class Store:
         """Open (creating or migrating) the store file at ``path``.
 
         recover: mark episodes left ``recording`` by a process that no longer
-        runs as ``aborted`` (see :func:`backend.store.recording.recover_interrupted`).
+        runs as ``aborted`` (see :func:`backend.store.recovery.recover_interrupted`).
         Raises SchemaTooNew for a file from a newer studio, SchemaError for a
         file that is not a usable SQLite database.
         """
@@ -115,9 +115,7 @@ class Store:
             store.close()
             raise
         if recover:
-            from backend.store.recording import recover_interrupted
-
-            recover_interrupted(store)
+            recovery.recover_interrupted(store)
         return store
 
     @classmethod
@@ -202,9 +200,7 @@ class Store:
         if self._closed:
             return
         if self.recording:
-            from backend.store.recording import abort_unfinished
-
-            abort_unfinished(self)
+            recovery.abort_unfinished(self)
         with self._lock:
             self._closed = True
             for _thread, db in self._connections:

@@ -1,8 +1,8 @@
 """Recording an episode: begin, append steps (one commit each), finish or abort.
 
 Each :func:`append_step` is its own transaction, so a crash or kill loses at
-most the episode in progress; :func:`recover_interrupted` (run when a store
-is opened) marks such episodes ``aborted``. Images are encoded before the
+most the episode in progress; ``recovery.recover_interrupted`` (run when a
+store is opened) marks such episodes ``aborted``. Images are encoded before the
 write lock is taken, so readers and other writers wait as little as possible.
 """
 
@@ -20,13 +20,10 @@ from backend.store.database import Store
 from backend.store.episodes import get_episode, require_episode
 from backend.store.errors import EpisodeClosed, InvalidValue, NotFound
 from backend.store.images import Encoded, check_image, encode
-from backend.store.procs import is_running, process_start
+from backend.store.procs import process_start
 from backend.store.records import Episode
 
 log = logging.getLogger(__name__)
-
-INTERRUPTED = "interrupted: process ended while recording"
-CLOSED = "store closed while recording"
 
 _INSERT_STEP = (
     "INSERT INTO steps (episode_id, idx, t, joints, measured_pose, desired_pose, action,"
@@ -250,37 +247,3 @@ def _end(store: Store, episode_id: int, sets: dict[str, Any]) -> Episode:
     store.recording.discard(episode_id)
     log.info("episode %d: %s", episode_id, sets["status"])
     return get_episode(store, episode_id=episode_id)
-
-
-def recover_interrupted(store: Store) -> list[int]:
-    """Abort episodes left ``recording`` by a process that no longer runs; return their ids.
-
-    Episodes recorded by a live process (this one, or another that has the
-    store open) are left alone.
-    """
-    query = "SELECT id, recorder_pid, recorder_start FROM episodes WHERE status = 'recording'"
-    if not store.db.execute(query).fetchall():
-        return []  # the usual case: no write lock needed
-    with store.write() as db:
-        rows = db.execute(query).fetchall()
-        dead = [r[0] for r in rows if not is_running(r[1], r[2])]
-        for episode_id in dead:
-            db.execute(
-                "UPDATE episodes SET status = 'aborted', abort_reason = ?, ended_at = ? WHERE id = ?",
-                (INTERRUPTED, v.now_iso(), episode_id),
-            )
-    for episode_id in dead:
-        log.warning("episode %d: %s; marked aborted", episode_id, INTERRUPTED)
-    return dead
-
-
-def abort_unfinished(store: Store) -> list[int]:
-    """Abort the episodes this store object began and never ended (used by ``close``)."""
-    ended = []
-    for episode_id in sorted(store.recording):
-        try:
-            abort_episode(store, episode_id=episode_id, reason=CLOSED)
-            ended.append(episode_id)
-        except (EpisodeClosed, NotFound):  # ended by another process meanwhile
-            store.recording.discard(episode_id)
-    return ended

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.store.codecbench import AXES, BenchCodecsConfig, live_wrench, wrench_error
-from backend.store.codecbench import measure as codec_measure
+from backend.workflows.codec_bench import AXES, BenchCodecsConfig, live_wrench, wrench_error
+from backend.workflows.codec_bench import measure as codec_measure
 
 pytestmark = pytest.mark.slow
 

@@ -74,7 +74,7 @@ class BenchStoreConfig:
 def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
     """Record one episode and read it back in a fresh store in ``folder``; return the figures."""
     from backend import store as st
-    from backend.store.benchframes import sts_frame, wrist_frame
+    from backend.workflows.bench_frames import sts_frame, wrist_frame
 
     wrist = [wrist_frame(i) for i in range(config.steps)]
     sts = [sts_frame(i, noise=config.sts_noise) for i in range(config.steps)]

@@ -317,7 +317,7 @@ def _table(result: dict[str, Any]) -> str:
 
 
 def run(cfg: BenchCodecsConfig) -> int:
-    from backend.store.bench import scratch_folder
+    from backend.workflows.store_bench import scratch_folder
 
     with scratch_folder(cfg.data, "codecs") as scratch:
         result = measure(cfg, scratch)
