@@ -8,6 +8,8 @@ One pipeline for the simulated sensor and real STS recordings (DESIGN.md section
 - :mod:`backend.sts.tracker`: reference, dead-band, tracking, outlier rejection, low-pass;
 - :mod:`backend.sts.wrench`: F~ = (Fx, Fy, Fz, tau_z) and the contact flag;
 - :mod:`backend.sts.processor`: :class:`StsProcessor`, the per-frame entry point;
+- :mod:`backend.sts.statistics`: how far the markers move, per frame and over frames;
+  :mod:`backend.sts.stream`: those figures for a recorded stream, processed as the rig does;
 - :mod:`backend.sts.analyze`: ``sts-studio sts analyze``;
 - :mod:`backend.sts.sweeps`: scripted press / shear / twist sweeps of the twin's finger
   against a fixed object (:mod:`sim.sts.rig`), processed by the pipeline;

@@ -20,7 +20,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from backend.sts.config import PRESETS, StsConfig, preset
+from backend.sts.config import StsConfig, preset, preset_for_size
 from backend.sts.errors import FrameFormatError, StsError
 from backend.sts.frames import VALID_SOURCES, iter_frames, read_homography, read_image
 from backend.sts.processor import StsProcessor, StsReading
@@ -76,27 +76,6 @@ class AnalyzeConfig:
         if self.resize:
             changes["resize"] = True
         return cfg.replace(**changes) if changes else cfg
-
-
-def preset_for_size(size: tuple[int, int] | None, *, resize: bool = False) -> StsConfig:
-    """The one preset whose (width, height) px is ``size``.
-
-    With none (or several) fitting: the ``sim`` preset when ``resize`` is set (frames
-    are resized to it), else FrameFormatError naming the presets and their sizes.
-    """
-    fits = [c for c in PRESETS.values() if size is not None and c.size == tuple(size)]
-    if len(fits) == 1:
-        return fits[0]
-    if resize:
-        return PRESETS["sim"]
-    sizes = ", ".join(f"{n} ({c.image_width}x{c.image_height})" for n, c in PRESETS.items())
-    shown = "unknown size" if size is None else f"{size[0]}x{size[1]}"
-    what = "no" if not fits else f"{len(fits)}"
-    raise FrameFormatError(
-        f"the recording's frames are {shown} and {what} sensor presets have that size; "
-        f"valid presets: {sizes}; pass --sensor NAME, --config FILE (a JSON StsConfig), or "
-        "--resize"
-    )
 
 
 def _stats(values: list[int]) -> dict[str, float]:

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from backend.sts.errors import FrameFormatError
 from sim.configs import ConfigError
 
 Homography = tuple[
@@ -194,3 +195,24 @@ def preset(name: str) -> StsConfig:
         return PRESETS[name]
     except KeyError:
         raise ConfigError(f"unknown STS sensor preset {name!r}; valid: {sorted(PRESETS)}") from None
+
+
+def preset_for_size(size: tuple[int, int] | None, *, resize: bool = False) -> StsConfig:
+    """The one preset whose (width, height) px is ``size``.
+
+    With none (or several) fitting: the ``sim`` preset when ``resize`` is set (frames
+    are resized to it), else FrameFormatError naming the presets and their sizes.
+    """
+    fits = [c for c in PRESETS.values() if size is not None and c.size == tuple(size)]
+    if len(fits) == 1:
+        return fits[0]
+    if resize:
+        return PRESETS["sim"]
+    sizes = ", ".join(f"{n} ({c.image_width}x{c.image_height})" for n, c in PRESETS.items())
+    shown = "unknown size" if size is None else f"{size[0]}x{size[1]}"
+    what = "no" if not fits else f"{len(fits)}"
+    raise FrameFormatError(
+        f"the recording's frames are {shown} and {what} sensor presets have that size; "
+        f"valid presets: {sizes}; pass --sensor NAME, --config FILE (a JSON StsConfig), or "
+        "--resize"
+    )

@@ -3,7 +3,7 @@
 On request (a button: it processes every tactile frame of the episode, ~0.3 s for 120
 frames), shows the reference markers and pitch and, over the contact frames, the
 typical and largest marker displacement in px and in dot pitches and the unmatched
-share (:func:`backend.sts.statistics.recording_deformation`), the figures that compare
+share (:func:`backend.sts.stream.recording_deformation`), the figures that compare
 a recording with the real sensor's (DESIGN.md section 4).
 """
 
@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from backend import store as st
 from backend.sts.errors import StsError
-from backend.sts.statistics import recording_deformation
+from backend.sts.stream import recording_deformation
 
 if TYPE_CHECKING:
     from studio.ui.session import Session

@@ -98,7 +98,7 @@ def test_analyze_picks_the_preset_by_frame_size(sensor, real_sensor, tmp_path, c
 
 
 def test_a_recorded_stream_is_summarised_as_the_review_tab_shows_it(sensor):
-    from backend.sts.statistics import recording_deformation
+    from backend.sts.stream import recording_deformation
     from studio.ui.review_deformation import describe
 
     frames, grid, final = sheared_frames(sensor, 3.0, 0.0)
