@@ -99,14 +99,14 @@ def r2_piecewise(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 def _measure(cfg: SensorBenchConfig) -> dict:
     from backend.sts.processor import StsProcessor
     from backend.sts.sweeps import SweepLog, SweepRunner, axis
+    from sim.contact_bench import ContactBench
     from sim.sts.config import StsSimConfig
-    from sim.sts.rig import ContactRig
     from sim.sts.simulator import StsSimulator
 
     t_start = time.perf_counter()
-    rig = ContactRig(cfg.obj)
-    sensor = StsSimulator(rig.model, rig.twin.renderer, StsSimConfig(seed=cfg.seed))
-    runner = SweepRunner(rig, sensor, StsProcessor())
+    bench = ContactBench(cfg.obj)
+    sensor = StsSimulator(bench.model, bench.twin.renderer, StsSimConfig(seed=cfg.seed))
+    runner = SweepRunner(bench, sensor, StsProcessor())
     s = cfg.settle_frames
     press, shear_x, shear_y, twist = SweepLog(), SweepLog(), SweepLog(), SweepLog()
     for _ in range(4):

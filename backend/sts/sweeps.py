@@ -1,6 +1,6 @@
 """Scripted calibration-style sweeps of the simulated STS against a fixed object.
 
-Each sweep moves the impedance-controlled finger (:class:`sim.sts.rig.ContactRig`)
+Each sweep moves the impedance-controlled finger (:class:`sim.contact_bench.ContactBench`)
 in 1 mm / 1 degree steps, renders and processes a tactile frame every 0.1 s (the
 backend pipeline tracks markers frame to frame), and at the end of each settled step
 records K e (tool frame, N / Nm), the processed F~ = (Fx px, Fy px, Fz, tau_z px)
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from backend.sts.processor import StsProcessor
-from sim.sts.rig import ContactRig
+from sim.contact_bench import ContactBench
 from sim.sts.simulator import StsSimulator
 
 
@@ -37,10 +37,10 @@ class SweepLog:
 
 
 class SweepRunner:
-    """Drives the rig and the sensor, timing every render and processing call."""
+    """Drives the contact bench and the sensor, timing every render and processing call."""
 
-    def __init__(self, rig: ContactRig, sensor: StsSimulator, processor: StsProcessor):
-        self.rig = rig
+    def __init__(self, bench: ContactBench, sensor: StsSimulator, processor: StsProcessor):
+        self.bench = bench
         self.sensor = sensor
         self.processor = processor
         self.times: dict[str, list[float]] = {"tactile": [], "visual": [], "processing": []}
@@ -50,9 +50,9 @@ class SweepRunner:
 
     def frame(self, mode: str = "tactile") -> None:
         """Advance 0.1 s, render a frame in ``mode`` and (tactile) process it."""
-        self.rig.step()
+        self.bench.step()
         t0 = time.perf_counter()
-        img = self.sensor.render(self.rig.data, mode)
+        img = self.sensor.render(self.bench.data, mode)
         t1 = time.perf_counter()
         self.times[mode].append((t1 - t0) * 1e3)
         self.saturated += bool(self.sensor.ground_truth().get("saturated"))
@@ -64,12 +64,12 @@ class SweepRunner:
                 self.frames.append(img)
 
     def hold(self, offset: np.ndarray, frames: int) -> None:
-        self.rig.move_to(offset)
+        self.bench.move_to(offset)
         for _ in range(frames):
             self.frame()
 
     def record(self, log: SweepLog) -> None:
-        log.k_e.append(self.rig.k_e_tool())
+        log.k_e.append(self.bench.k_e_tool())
         log.wrench.append(self.last.copy())
         log.slipping.append(bool(self.sensor.ground_truth().get("slipping", False)))
 

@@ -6,11 +6,12 @@
 - :mod:`sim.sts.deformation`: ray-grid footprint, Winkler indentation, dot field;
 - :mod:`sim.sts.drawing`: tactile and visual frames in NumPy/OpenCV;
 - :mod:`sim.sts.scene_view`: the sensor camera's MuJoCo render, membrane hidden;
-- :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``;
-- :mod:`sim.sts.rig`: the twin's arm (impedance control) in front of a fixed sphere or
-  plate (the scripted sweeps and ``sts-studio bench sensor`` that drive it through the
-  STS pipeline live one layer up, in :mod:`backend.sts.sweeps` and
-  :mod:`backend.sts.sensor_bench`).
+- :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``.
+
+The contact bench that presses the twin's finger against a fixed sphere or plate is
+:mod:`sim.contact_bench` (it needs the whole twin, which itself uses this package);
+the scripted sweeps and ``sts-studio bench sensor`` that drive it through the STS
+pipeline live one layer up, in :mod:`backend.sts.sweeps` and :mod:`backend.sts.sensor_bench`.
 
 May import: ``sim`` only (never ``backend``, ``models`` or ``studio``).
 ``StsSimulator`` and ``StsSimConfig`` are imported lazily so that ``import sim.sts``

@@ -1,6 +1,6 @@
 """Fixtures of the simulated-STS tests: the twin's arm pressing a fixed knob-like sphere.
 
-One rig (and so one renderer, one GL context) per test session; each test gets it
+One bench (and so one renderer, one GL context) per test session; each test gets it
 back at its start pose, out of contact, with a fresh sensor state.
 """
 
@@ -14,16 +14,16 @@ import numpy as np
 import pytest
 
 from backend.sts.processor import StsProcessor
+from sim.contact_bench import ContactBench
 from sim.sts.config import StsSimConfig
-from sim.sts.rig import ContactRig
 from sim.sts.simulator import StsSimulator
 
 
 class Press:
-    """The rig, a sensor and the backend pipeline, stepped together at 10 Hz."""
+    """The bench, a sensor and the backend pipeline, stepped together at 10 Hz."""
 
-    def __init__(self, rig: ContactRig, sensor: StsSimulator):
-        self.rig = rig
+    def __init__(self, bench: ContactBench, sensor: StsSimulator):
+        self.bench = bench
         self.sensor = sensor
         self.processor = StsProcessor()
         self.reading = None
@@ -31,8 +31,8 @@ class Press:
 
     def frames(self, n: int = 1, mode: str = "tactile"):
         for _ in range(n):
-            self.rig.step()
-            self.image = self.sensor.render(self.rig.data, mode)
+            self.bench.step()
+            self.image = self.sensor.render(self.bench.data, mode)
             if mode == "tactile":
                 self.reading = self.processor.process(self.image)
         return self.reading
@@ -40,51 +40,53 @@ class Press:
     def go(self, offset, steps: int = 1, settle: int = 3, rest: int = 8):
         """Move the carrot to ``offset`` (6,) in ``steps`` steps of ``settle`` frames, then
         let the arm come to rest for ``rest`` more frames (0.1 s each)."""
-        start = self.rig.offset.copy()
+        start = self.bench.offset.copy()
         end = np.asarray(offset, float)
         for k in range(1, steps + 1):
-            self.rig.move_to(start + (end - start) * k / steps)
+            self.bench.move_to(start + (end - start) * k / steps)
             self.frames(settle)
         return self.frames(rest)
 
     def press(self, depth_m: float):
         """Press along tool +z in 1 mm steps from the current offset."""
-        target = self.rig.offset.copy()
+        target = self.bench.offset.copy()
         target[2] = depth_m
-        n = max(1, round(abs(depth_m - self.rig.offset[2]) / 0.001))
+        n = max(1, round(abs(depth_m - self.bench.offset[2]) / 0.001))
         return self.go(target, n)
 
 
 @pytest.fixture(scope="session")
-def sphere_rig() -> ContactRig:
-    rig = ContactRig("sphere")
-    yield rig
-    rig.twin.close()
+def sphere_bench() -> ContactBench:
+    bench = ContactBench("sphere")
+    yield bench
+    bench.twin.close()
 
 
 @pytest.fixture
-def press(sphere_rig: ContactRig) -> Press:
-    """The sphere rig at rest, a default sensor (shared renderer), a fresh pipeline."""
+def press(sphere_bench: ContactBench) -> Press:
+    """The sphere bench at rest, a default sensor (shared renderer), a fresh pipeline."""
     from sim.twin import Q_SEED
 
-    sphere_rig.twin.reset_to_joints(Q_SEED)
-    sphere_rig.move_to(np.zeros(6))
-    sensor = StsSimulator(sphere_rig.model, sphere_rig.twin.renderer, StsSimConfig(seed=3))
-    p = Press(sphere_rig, sensor)
+    sphere_bench.twin.reset_to_joints(Q_SEED)
+    sphere_bench.move_to(np.zeros(6))
+    sensor = StsSimulator(sphere_bench.model, sphere_bench.twin.renderer, StsSimConfig(seed=3))
+    p = Press(sphere_bench, sensor)
     p.frames(3)
     return p
 
 
 @pytest.fixture
-def make_sensor(sphere_rig: ContactRig):
-    """Build a sensor with config changes on the shared rig and renderer."""
+def make_sensor(sphere_bench: ContactBench):
+    """Build a sensor with config changes on the shared bench and renderer."""
     from sim.twin import Q_SEED
 
-    sphere_rig.twin.reset_to_joints(Q_SEED)
-    sphere_rig.move_to(np.zeros(6))
+    sphere_bench.twin.reset_to_joints(Q_SEED)
+    sphere_bench.move_to(np.zeros(6))
 
     def make(**changes) -> Press:
         cfg = StsSimConfig(**changes)
-        return Press(sphere_rig, StsSimulator(sphere_rig.model, sphere_rig.twin.renderer, cfg))
+        return Press(
+            sphere_bench, StsSimulator(sphere_bench.model, sphere_bench.twin.renderer, cfg)
+        )
 
     return make

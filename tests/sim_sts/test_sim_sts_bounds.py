@@ -72,8 +72,8 @@ def test_no_force_on_any_footprint_brings_a_dot_to_the_camera(press, away_m):
     """Forces from a touch to far beyond anything physical, huge shear and twist, and
     non-finite readings: finite dots in front of the camera, a valid frame, the bound
     that acted named. ``away_m`` 0.05 leaves the rays nothing to see (rim contact)."""
-    rig, sensor = press.rig, press.sensor
-    rig.move_to(np.array([0.0, 0.0, -away_m, 0.0, 0.0, 0.0]))
+    bench, sensor = press.bench, press.sensor
+    bench.move_to(np.array([0.0, 0.0, -away_m, 0.0, 0.0, 0.0]))
     press.frames(3)
     model = sensor.deformation_model
     for fn in (1e-3, 1.0, 30.0, 1e3, 1e6, np.inf, np.nan):
@@ -81,7 +81,7 @@ def test_no_force_on_any_footprint_brings_a_dot_to_the_camera(press, away_m):
             wrench = PadWrench(
                 np.array([shear, -shear, -fn]), tz, tz, np.array([0.004, -0.003, 0.0]), 1.0, 1
             )
-            deform = model.solve(rig.data, wrench)
+            deform = model.solve(bench.data, wrench)
             _bounded(sensor, deform)
             img = sensor.drawer.tactile(
                 deform.dots_px, deform.dots_radius_px, None, deform.indentation

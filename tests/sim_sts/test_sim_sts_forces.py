@@ -34,7 +34,7 @@ def test_pressing_harder_raises_fz_monotonically(press):
         reading = press.press(depth)
         fz.append(reading.wrench[2])
         fn.append(press.sensor.ground_truth()["normal_force"])
-        ke.append(press.rig.k_e_tool()[2])
+        ke.append(press.bench.k_e_tool()[2])
     assert np.all(np.diff(fz) > 0), fz
     assert np.all(np.diff(fn) > 0), fn
     # at rest the solver's normal force is the impedance controller's K e
@@ -44,7 +44,7 @@ def test_pressing_harder_raises_fz_monotonically(press):
 @pytest.mark.parametrize(("axis", "sign"), [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)])
 def test_stuck_shear_moves_only_its_own_component(press, axis, sign):
     base = press.press(PRESS).wrench.copy()
-    offset = press.rig.offset.copy()
+    offset = press.bench.offset.copy()
     offset[axis] += sign * 0.003
     reading = press.go(offset, steps=3)
     delta = reading.wrench - base
@@ -59,7 +59,7 @@ def test_stuck_shear_moves_only_its_own_component(press, axis, sign):
 
 def test_twist_gives_tau_z_of_the_documented_sign(press):
     base = press.press(PRESS).wrench.copy()
-    offset = press.rig.offset.copy()
+    offset = press.bench.offset.copy()
     offset[5] = np.radians(6)
     reading = press.go(offset, steps=6)
     gt = press.sensor.ground_truth()
@@ -70,7 +70,7 @@ def test_twist_gives_tau_z_of_the_documented_sign(press):
 
 def test_slip_caps_shear_at_mu_fn(press):
     press.press(0.005)
-    offset = press.rig.offset.copy()
+    offset = press.bench.offset.copy()
     seen = []
     for dx in (0.002, 0.004, 0.008, 0.012):
         offset[0] = dx

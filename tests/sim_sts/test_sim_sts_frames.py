@@ -9,8 +9,8 @@ import pytest
 from backend.sts.markers import MarkerDetector, grid_regularity
 from backend.sts.processor import StsProcessor
 from sim.configs import ConfigError
+from sim.contact_bench import OBJECT_GEOM
 from sim.sts.config import StsSimConfig
-from sim.sts.rig import OBJECT_GEOM
 from sim.sts.simulator import StsSimulator
 
 
@@ -22,12 +22,12 @@ def looks_tactile(image: np.ndarray) -> bool:
 
 def test_frames_are_rgb_uint8_of_the_sensor_size(press):
     for mode in ("tactile", "visual"):
-        img = press.sensor.render(press.rig.data, mode)
+        img = press.sensor.render(press.bench.data, mode)
         assert img.shape == (120, 212, 3) and img.dtype == np.uint8
 
 
 def test_tactile_frame_is_a_blue_lit_membrane_with_bright_cyan_dots_and_led_ring(press):
-    img = press.sensor.render(press.rig.data, "tactile").astype(float)
+    img = press.sensor.render(press.bench.data, "tactile").astype(float)
     dots = np.rint(press.sensor.dots_rest_px).astype(int)
     on_dots = img[dots[:, 1], dots[:, 0]].mean(axis=0)
     between = img[dots[:, 1], dots[:, 0] + 5].mean(axis=0)  # half a pitch to the side
@@ -37,7 +37,7 @@ def test_tactile_frame_is_a_blue_lit_membrane_with_bright_cyan_dots_and_led_ring
 
 
 def test_mode_change_shows_at_the_next_frame(press):
-    s, d = press.sensor, press.rig.data
+    s, d = press.sensor, press.bench.data
     assert looks_tactile(s.render(d, "tactile"))
     assert not looks_tactile(s.render(d, "visual"))
     assert s.ground_truth()["mode"] == "visual"
@@ -46,7 +46,7 @@ def test_mode_change_shows_at_the_next_frame(press):
 
 def test_mode_change_one_frame_late_with_latency_setting(make_sensor):
     p = make_sensor(mode_latency_frames=1)
-    s, d = p.sensor, p.rig.data
+    s, d = p.sensor, p.bench.data
     assert looks_tactile(s.render(d, "tactile"))
     assert looks_tactile(s.render(d, "visual"))  # the LED link is a frame late
     assert s.ground_truth()["mode"] == "tactile"
@@ -57,7 +57,7 @@ def test_mode_change_one_frame_late_with_latency_setting(make_sensor):
 
 
 def test_pipeline_waits_through_visual_frames_then_references_tactile(press):
-    s, d = press.sensor, press.rig.data
+    s, d = press.sensor, press.bench.data
     proc = StsProcessor()
     assert not proc.process(s.render(d, "visual")).has_reference
     reading = proc.process(s.render(d, "tactile"))
@@ -66,7 +66,7 @@ def test_pipeline_waits_through_visual_frames_then_references_tactile(press):
 
 def test_visual_mode_shows_the_knob_and_tactile_only_faintly(press):
     """Moving the knob out of view changes the visual frame a lot, the tactile one little."""
-    m, d = press.rig.model, press.rig.data
+    m, d = press.bench.model, press.bench.data
     gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, OBJECT_GEOM)
     s = press.sensor
     with_knob = {mode: s.render(d, mode).astype(float) for mode in ("visual", "tactile")}
@@ -96,7 +96,7 @@ def test_ground_truth_describes_the_press(press):
     assert gt["footprint"].any() and not gt["footprint"].all()  # a round knob: a patch
     assert gt["indentation_depth"] > 0.001
     assert np.linalg.norm(gt["contact_centre"][:2]) < 0.002  # knob on the tool axis
-    assert gt["normal_force"] == pytest.approx(press.rig.k_e_tool()[2], rel=0.05)
+    assert gt["normal_force"] == pytest.approx(press.bench.k_e_tool()[2], rel=0.05)
     disp = gt["dots_displacement_m"]
     assert disp.shape == (len(gt["dots_rest_px"]), 3)
     assert disp[:, 2].min() < -0.001 and disp[:, 2].max() <= 0.0  # toward the camera
@@ -112,21 +112,21 @@ def test_ground_truth_describes_the_press(press):
 
 def test_forces_from_pad_springs_agree_with_the_solver_at_rest(press, make_sensor):
     press.press(0.010)
-    solver = press.sensor.wrench(press.rig.data)
+    solver = press.sensor.wrench(press.bench.data)
     pad = StsSimulator(
-        press.rig.model, None, StsSimConfig(force_source="pad", tactile_scene_alpha=0.0)
-    ).wrench(press.rig.data)
+        press.bench.model, None, StsSimConfig(force_source="pad", tactile_scene_alpha=0.0)
+    ).wrench(press.bench.data)
     assert pad.normal == pytest.approx(solver.normal, rel=0.05)
 
 
 def test_bad_mode_and_config_are_refused_with_the_valid_choices(press):
     with pytest.raises(ConfigError, match="visual, tactile"):
-        press.sensor.render(press.rig.data, "infrared")
+        press.sensor.render(press.bench.data, "infrared")
     with pytest.raises(ConfigError, match="mode_latency_frames"):
         StsSimConfig(mode_latency_frames=-1)
     with pytest.raises(ConfigError, match="does not fit"):
         StsSimConfig(dot_cols=40)
-    no_gl = StsSimulator(press.rig.model, None)
-    assert no_gl.render(press.rig.data, "tactile").shape == (120, 212, 3)
+    no_gl = StsSimulator(press.bench.model, None)
+    assert no_gl.render(press.bench.data, "tactile").shape == (120, 212, 3)
     with pytest.raises(ConfigError, match="renderer"):
-        no_gl.render(press.rig.data, "visual")
+        no_gl.render(press.bench.data, "visual")

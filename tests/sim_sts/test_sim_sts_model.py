@@ -26,10 +26,10 @@ def test_winkler_nothing_indents_without_force_or_object():
     assert winkler_depth(np.full(4, np.inf), 3.0, 1e7, 1e-6) == -np.inf
 
 
-def test_camera_sees_the_membrane_with_the_model_intrinsics(sphere_rig):
+def test_camera_sees_the_membrane_with_the_model_intrinsics(sphere_bench):
     cfg = StsSimConfig()
-    geo = SensorGeometry.from_model(sphere_rig.model, cfg)
-    fovy = float(sphere_rig.model.cam_fovy[geo.camera_id])
+    geo = SensorGeometry.from_model(sphere_bench.model, cfg)
+    fovy = float(sphere_bench.model.cam_fovy[geo.camera_id])
     assert geo.focal_px == pytest.approx(60 / np.tan(np.radians(fovy) / 2))
     assert geo.standoff_m == pytest.approx(0.0305, abs=1e-6)  # camera 30.5 mm behind
     px = np.array([[0.0, 0.0], [105.5, 59.5], [211.0, 119.0], [30.2, 88.8]])
@@ -45,9 +45,9 @@ def test_camera_sees_the_membrane_with_the_model_intrinsics(sphere_rig):
     assert np.linalg.norm(closer - [105.5, 59.5]) > np.linalg.norm(px[3] - [105.5, 59.5])
 
 
-def test_rays_skip_the_robot_itself(sphere_rig):
-    geo = SensorGeometry.from_model(sphere_rig.model, StsSimConfig())
-    mask = geo.ray_geomgroup(sphere_rig.model)
+def test_rays_skip_the_robot_itself(sphere_bench):
+    geo = SensorGeometry.from_model(sphere_bench.model, StsSimConfig())
+    mask = geo.ray_geomgroup(sphere_bench.model)
     assert mask[0] == 1  # the scene's objects
-    for g in geo.robot_groups(sphere_rig.model):
+    for g in geo.robot_groups(sphere_bench.model):
         assert mask[g] == 0

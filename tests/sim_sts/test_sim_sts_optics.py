@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from sim.configs import ConfigError
+from sim.contact_bench import ContactBench
 from sim.sts.config import (
     MEMBRANE_SHEAR_STIFFNESS,
     MEMBRANE_TWIST_STIFFNESS,
@@ -18,7 +19,6 @@ from sim.sts.config import (
     StsSimConfig,
     sts_optics_config,
 )
-from sim.sts.rig import ContactRig
 from sim.sts.simulator import StsSimulator
 from sim.twin import Q_SEED, TwinConfig
 from studio.cli import _set_sts_optics, main
@@ -93,38 +93,38 @@ def test_the_command_line_option_names_the_twins_preset(monkeypatch, capsys):
     assert TwinConfig(sts_optics="default").sts_optics_name() == "default"
 
 
-def test_the_twins_default_sensor_draws_todays_frames(sphere_rig, monkeypatch):
+def test_the_twins_default_sensor_draws_todays_frames(sphere_bench, monkeypatch):
     """The twin's sensor, built through the preset registry, draws the same frames as a
     sensor with today's values set explicitly, and leaves the XML camera alone."""
     monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
-    twin = sphere_rig.twin
+    twin = sphere_bench.twin
     twin.reset_to_joints(Q_SEED)
-    sphere_rig.move_to(np.array([0.0, 0.0, 0.008, 0.0, 0.0, 0.0]))
-    sphere_rig.step(6)
+    sphere_bench.move_to(np.array([0.0, 0.0, 0.008, 0.0, 0.0, 0.0]))
+    sphere_bench.step(6)
     twin._sts = None  # built anew from the twin's (default) config
     explicit = StsSimulator(
-        sphere_rig.model,
+        sphere_bench.model,
         twin.renderer,
         StsSimConfig(**TODAY),  # type: ignore[arg-type]
     )
     twins = twin.sts  # reset from the twin's episode seed
     explicit.reset(twin._episode_seed)
-    cam = mujoco.mj_name2id(sphere_rig.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
-    assert sphere_rig.model.cam_fovy[cam] == 36.0
+    cam = mujoco.mj_name2id(sphere_bench.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
+    assert sphere_bench.model.cam_fovy[cam] == 36.0
     for _ in range(3):
-        sphere_rig.step()
-        a = twins.render(sphere_rig.data, "tactile")
-        b = explicit.render(sphere_rig.data, "tactile")
+        sphere_bench.step()
+        a = twins.render(sphere_bench.data, "tactile")
+        b = explicit.render(sphere_bench.data, "tactile")
         assert np.array_equal(a, b)
     twin._sts = None
 
 
 @pytest.fixture(scope="module")
-def matched_rig():
-    """A rig of its own: the preset sets the compiled model's camera field of view."""
-    rig = ContactRig("sphere")
-    yield rig
-    rig.twin.close()
+def matched_bench():
+    """A bench of its own: the preset sets the compiled model's camera field of view."""
+    bench = ContactBench("sphere")
+    yield bench
+    bench.twin.close()
 
 
 def _press_and_shear(p):
@@ -135,14 +135,14 @@ def _press_and_shear(p):
     return rest, p.reading
 
 
-def test_the_preset_sees_the_real_grid_and_moves_it_less(press, matched_rig):
-    rig = matched_rig
-    rig.twin.reset_to_joints(Q_SEED)
-    rig.move_to(np.zeros(6))
-    sensor = StsSimulator(rig.model, rig.twin.renderer, StsSimConfig.matched_to_real(seed=3))
-    cam = mujoco.mj_name2id(rig.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
-    assert rig.model.cam_fovy[cam] == 53.0
-    rest, pressed = _press_and_shear(type(press)(rig, sensor))
+def test_the_preset_sees_the_real_grid_and_moves_it_less(press, matched_bench):
+    bench = matched_bench
+    bench.twin.reset_to_joints(Q_SEED)
+    bench.move_to(np.zeros(6))
+    sensor = StsSimulator(bench.model, bench.twin.renderer, StsSimConfig.matched_to_real(seed=3))
+    cam = mujoco.mj_name2id(bench.model, mujoco.mjtObj.mjOBJ_CAMERA, "sts_camera")
+    assert bench.model.cam_fovy[cam] == 53.0
+    rest, pressed = _press_and_shear(type(press)(bench, sensor))
     assert 140 <= rest.n_markers <= 160
     assert REAL_PITCH[0] <= rest.pitch_px <= REAL_PITCH[1]
     _, pressed_default = _press_and_shear(press)

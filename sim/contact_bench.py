@@ -1,10 +1,11 @@
-"""A fixed calibration object in front of the twin's STS finger, pressed under impedance.
+"""The contact bench: a fixed object in front of the twin's STS finger, pressed under impedance.
 
 The twin's scene gets one extra fixed geom (a sphere like the glass knob, or a flat
 plate) just beyond the membrane of the arm's start pose (``sim.twin.Q_SEED``); the
 arm is :class:`sim.twin.Twin` with its Cartesian impedance controller, moved by
 setting the carrot at tool-frame offsets from the start pose. Used by the sensor
-benchmark and the tests: at rest the contact wrench equals K e.
+benchmark, the scripted sweeps and the tests: at rest the contact wrench equals K e.
+(Not :mod:`backend.rig`, the owner of the robot: this is a fixture in the twin only.)
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from sim import scene
 from sim.transforms import compose_tool_delta
+from sim.twin import Q_SEED, Twin, TwinConfig
 
 ObjectKind = Literal["sphere", "plate"]
 OBJECT_GEOM = "calibration_object"
@@ -23,13 +25,11 @@ SPHERE_RADIUS = 0.018  # m, like the glass knob
 PLATE_HALF = (0.03, 0.03, 0.005)  # m
 
 
-def rig_model(kind: ObjectKind = "sphere", gap: float = 0.001, friction: float = 1.0):
+def contact_bench_model(kind: ObjectKind = "sphere", gap: float = 0.001, friction: float = 1.0):
     """The twin's scene plus a fixed ``kind`` geom ``gap`` m beyond the start membrane.
 
     Returns (model, q_start (7,) rad).
     """
-    from sim.twin import Q_SEED
-
     if kind not in ("sphere", "plate"):
         raise ValueError(f"unknown calibration object {kind!r}; valid: 'sphere', 'plate'")
     base = scene.load_model()
@@ -60,16 +60,14 @@ def rig_model(kind: ObjectKind = "sphere", gap: float = 0.001, friction: float =
     return spec.compile(), Q_SEED.copy()
 
 
-class ContactRig:
+class ContactBench:
     """The twin holding the finger at tool-frame offsets from its start pose.
 
-    kind / gap / friction: see :func:`rig_model`. ``twin`` is a :class:`sim.twin.Twin`.
+    kind / gap / friction: see :func:`contact_bench_model`. ``twin`` is a :class:`sim.twin.Twin`.
     """
 
     def __init__(self, kind: ObjectKind = "sphere", gap: float = 0.001, friction: float = 1.0):
-        from sim.twin import Twin, TwinConfig
-
-        model, q0 = rig_model(kind, gap, friction)
+        model, q0 = contact_bench_model(kind, gap, friction)
         self.twin = Twin(TwinConfig(), model=model)
         self.twin.reset_to_joints(q0)
         self.start_pos, self.start_quat = self.twin.tool_pose()
