@@ -7,6 +7,8 @@ SERVICES hook): a viser server on ``--ui-port`` driving the rig in-process. Modu
 - ``session``: one browser tab (client id label, its own lease token, queued commands,
   notifications);
 - ``hand``: the tab's own hand handle (acts only for the lease holder);
+- ``protocols``: what each part needs of the one that creates it (studio, app, session),
+  so the modules import one way only;
 - ``forms``: inline form errors and validators;
 - ``live``, ``arm_view``, ``control``: the live panel, the 3-D twin, the lease bar;
 - ``teach``, ``replay``, ``calibrate``, ``train``, ``evaluate``, ``review``: the tabs

@@ -18,11 +18,16 @@ import threading
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from studio.ui.session import Session
+
+if TYPE_CHECKING:
+    from backend import store as st
+    from backend.rig.rig import Rig
+    from studio.ui.protocols import StudioView
 
 log = logging.getLogger(__name__)
 
@@ -46,12 +51,16 @@ def _load(spec: str) -> Any:
 
 
 class UiApp:
-    """See the module docstring. ``studio``: :class:`backend.server.Studio` (started)."""
+    """See the module docstring. ``studio``: the started studio (``backend.server.Studio``;
+    what the UI uses of it is :class:`studio.ui.protocols.StudioView`). Each tab's session
+    sees this app as :class:`studio.ui.protocols.UiHost`."""
 
-    def __init__(self, studio: Any, host: str, port: int) -> None:
+    def __init__(self, studio: StudioView, host: str, port: int) -> None:
+        if studio.rig is None or studio.store is None:
+            raise ValueError("the UI needs a started studio (its rig and store): start it first")
         self.studio = studio
-        self.rig = studio.rig
-        self.store = studio.store
+        self.rig: Rig = studio.rig
+        self.store: st.Store = studio.store
         self.data_dir = studio.data_dir
         self.host, self.port = host, port
         self.server: Any = None
@@ -66,8 +75,8 @@ class UiApp:
         self.live: Any = None  # LivePanel
         #: where the answers of queued rig commands are handled (never in the rig thread)
         self.executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="ui-answers")
-        if self.rig is not None:  # an open tab watches the cameras: the rig renders for it
-            self.rig.hub.add_watcher(lambda: bool(self.sessions))
+        # an open tab watches the cameras: the rig renders for it
+        self.rig.hub.add_watcher(lambda: bool(self.sessions))
 
     # ------------------------------------------------------------ lifecycle
     def start(self) -> UiApp:

@@ -27,7 +27,7 @@ from studio.ui import forms
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 
 def _png(data: bytes) -> np.ndarray:
@@ -38,7 +38,7 @@ def _png(data: bytes) -> np.ndarray:
 
 
 class CalibratePanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         d = CalibrationRunConfig()

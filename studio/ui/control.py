@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 
 class ControlBar:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         self.state = gui.add_markdown("**Watching**", order=0.0)

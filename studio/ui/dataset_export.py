@@ -17,14 +17,14 @@ from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
 from studio.ui.train import NO_DATASETS, dataset_options
 
 if TYPE_CHECKING:
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 KIND = "export"
 FORMATS = ("lerobot", "robomimic")
 
 
 class DatasetExport:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         with gui.add_folder("Export a dataset"):

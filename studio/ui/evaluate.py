@@ -18,7 +18,7 @@ from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 MAX_EPISODES = 1000  # rollouts per evaluation job
 KIND = "evaluate"
@@ -61,7 +61,7 @@ def results_table(result: dict | None) -> str:
 
 
 class EvaluatePanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         models = model_options(session.store)

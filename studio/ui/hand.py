@@ -26,7 +26,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +37,7 @@ SCALE_M = 0.18  # the gizmo's arrow length (m): big enough to grab at the defaul
 class HandHandle:
     """See the module docstring."""
 
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         snap = session.rig.latest
         self.handle = session.client.scene.add_transform_controls(

@@ -19,18 +19,18 @@ from typing import TYPE_CHECKING
 from backend import store as st
 
 if TYPE_CHECKING:
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 NO_JOBS = "(no jobs yet)"
 LOG_LINES = 12
 POLL_S = 1.0
 
 
-def launcher_for(session: Session, kind: str) -> Callable[..., st.Job] | None:
+def launcher_for(session: UiSession, kind: str) -> Callable[..., st.Job] | None:
     return session.app.studio.job_launchers.get(kind)
 
 
-def not_available(session: Session, kind: str) -> str:
+def not_available(session: UiSession, kind: str) -> str:
     offered = ", ".join(sorted(session.app.studio.job_launchers)) or "none"
     return (
         f"{kind} jobs are not available in this studio: no job launcher for {kind!r} is "
@@ -53,7 +53,7 @@ def log_tail(path: str | None, data_dir: Path, lines: int = LOG_LINES) -> str:
 
 
 class JobWatcher:
-    def __init__(self, session: Session, kind: str, render: Callable[[st.Job], None]) -> None:
+    def __init__(self, session: UiSession, kind: str, render: Callable[[st.Job], None]) -> None:
         self.session = session
         self.kind = kind
         self.render = render

@@ -26,7 +26,7 @@ from studio.ui import forms
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 HOTKEY = "M"
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0}  # replay speed on the twin
@@ -41,7 +41,7 @@ def raw_demo_options(store: st.Store, limit: int = 200) -> tuple[str, ...]:
 
 
 class ReplayPanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         options = raw_demo_options(session.store)

@@ -29,7 +29,7 @@ from studio.ui.review_deformation import DeformationReview
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 ANY = "(any)"
 NONE_FOUND = "(no episodes match)"
@@ -74,7 +74,7 @@ class EpisodeSignals:
 
 
 class ReviewPanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         with gui.add_folder("Find episodes"):

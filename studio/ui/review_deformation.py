@@ -16,7 +16,7 @@ from backend.sts.errors import StsError
 from backend.sts.stream import recording_deformation
 
 if TYPE_CHECKING:
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 PROMPT = "Press *Deformation statistics* to process this episode's tactile frames."
 
@@ -42,7 +42,7 @@ def describe(stats: dict[str, Any]) -> str:
 class DeformationReview:
     """A button and a readout in the Review tab; :meth:`show` when an episode opens."""
 
-    def __init__(self, gui: Any, session: Session) -> None:
+    def __init__(self, gui: Any, session: UiSession) -> None:
         self.session = session
         self.episode_id: int | None = None
         with gui.add_folder("STS deformation", expand_by_default=False):

@@ -8,15 +8,18 @@
 from __future__ import annotations
 
 import logging
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from studio.ui.app import UiApp
+
+if TYPE_CHECKING:
+    from studio.ui.protocols import StudioView
 
 log = logging.getLogger(__name__)
 
 
 class UiService:
-    def __init__(self, studio: Any, host: str, port: int) -> None:
+    def __init__(self, studio: StudioView, host: str, port: int) -> None:
         self.studio = studio
         self.host, self.port = host, port
         self.app: UiApp | None = None
@@ -42,6 +45,6 @@ class UiService:
         return self.app.url
 
 
-def create_service(studio: Any, config: Any) -> UiService:
+def create_service(studio: StudioView, config: Any) -> UiService:
     """The studio's SERVICES hook (see :mod:`studio.serve`)."""
     return UiService(studio, config.host, config.ui_port)

@@ -9,7 +9,9 @@ the token: :meth:`Session.command` only submits to the rig's queue and reports a
 error as a notification when the rig answers, so a viser callback never waits on the arm.
 
 Panels hang off the session (``session.panels``) and get :meth:`tick` calls from the UI
-loop thread (10 Hz) with the latest snapshot.
+loop thread (10 Hz) with the latest snapshot. They know the session only as
+:class:`studio.ui.protocols.UiSession`, and the session knows the app only as
+:class:`studio.ui.protocols.UiHost`.
 """
 
 from __future__ import annotations
@@ -19,48 +21,51 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import viser
 
+    from backend import store as st
+    from backend.rig.programs import ProgramHandle
+    from backend.rig.rig import Rig
     from backend.rig.snapshot import Snapshot
-    from studio.ui.app import UiApp
+    from studio.ui.protocols import Hand, Panel, UiHost
 
 log = logging.getLogger(__name__)
 
 CONFIRM_S = 10.0  # a second Discard within this many seconds confirms the first
 
 
-class Panel(Protocol):
-    def tick(self, snap: Snapshot) -> None: ...
-
-
 class Session:
-    """See the module docstring. Thread-safe for the calls viser callbacks make."""
+    """See the module docstring. Thread-safe for the calls viser callbacks make.
 
-    def __init__(self, app: UiApp, client: viser.ClientHandle) -> None:
+    ``app``: what the session needs of :class:`studio.ui.app.UiApp`; the session is what
+    the panels see as :class:`studio.ui.protocols.UiSession`.
+    """
+
+    def __init__(self, app: UiHost, client: viser.ClientHandle) -> None:
         self.app = app
         self.client = client
         self.client_id = f"ui-{client.client_id}"
         self.wants_control = False
         self.token: str | None = None  # this tab's lease token while it holds control
-        self.hand: Any = None  # this tab's own hand handle (studio.ui.hand.HandHandle)
+        self.hand: Hand | None = None  # this tab's own hand handle (studio.ui.hand.HandHandle)
         self.panels: dict[str, Panel] = {}
         self._discard_pending: tuple[int, float] | None = None  # (episode, asked at)
         self._lock = threading.Lock()
 
     # ------------------------------------------------------------ shortcuts
     @property
-    def rig(self):
+    def rig(self) -> Rig:
         return self.app.rig
 
     @property
-    def store(self):
+    def store(self) -> st.Store:
         return self.app.store
 
     @property
-    def gui(self):
+    def gui(self) -> Any:  # viser.GuiApi; see studio.ui.protocols.UiSession.gui
         return self.client.gui
 
     # ------------------------------------------------------------ feedback
@@ -194,7 +199,9 @@ class Session:
         fut.add_done_callback(done)
         return fut
 
-    def run_program(self, fn: Callable[..., Any], *args: Any, name: str, **kwargs: Any):
+    def run_program(
+        self, fn: Callable[..., Any], *args: Any, name: str, **kwargs: Any
+    ) -> ProgramHandle | None:
         """Start a rig program under this tab's lease; None (and a notification) if refused."""
         try:
             return self.rig.run_program(

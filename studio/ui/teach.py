@@ -19,15 +19,16 @@ from sim.tasks import TASKS
 from studio.ui import forms
 
 if TYPE_CHECKING:
+    from backend.rig.programs import ProgramHandle
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 
 DEFAULT_TASK, DEFAULT_SEED = "FlatHandleOpen", 1
 
 
 class TeachPanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         gui.add_markdown(
@@ -56,7 +57,7 @@ class TeachPanel:
         self.result = gui.add_markdown("")
         self.drag_note = gui.add_markdown("")
         self._stop = threading.Event()
-        self._handle = None
+        self._handle: ProgramHandle | None = None  # the teach program running
         self._last_episode: int | None = None
         self._shown: bool | None = None
         self.reset.on_click(lambda _: self._reset())

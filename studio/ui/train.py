@@ -20,7 +20,7 @@ from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 KIND = "train"
 MAX_STEPS = 1_000_000  # optimiser steps (the paper profile takes 20k)
@@ -42,7 +42,7 @@ def dataset_options(store: st.Store) -> tuple[str, ...]:
 
 
 class TrainPanel:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
         obs_sets, profiles = _choices()
