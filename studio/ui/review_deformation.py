@@ -3,7 +3,7 @@
 On request (a button: it processes every tactile frame of the episode, ~0.3 s for 120
 frames), shows the reference markers and pitch and, over the contact frames, the
 typical and largest marker displacement in px and in dot pitches and the unmatched
-share (:func:`backend.sts.statistics.recording_deformation`), the figures that compare
+share (:func:`backend.sts.stream.recording_deformation`), the figures that compare
 a recording with the real sensor's (DESIGN.md section 4).
 """
 
@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING, Any
 
 from backend import store as st
 from backend.sts.errors import StsError
-from backend.sts.statistics import recording_deformation
+from backend.sts.stream import recording_deformation
 
 if TYPE_CHECKING:
-    from studio.ui.session import Session
+    from studio.ui.protocols import UiSession
 
 PROMPT = "Press *Deformation statistics* to process this episode's tactile frames."
 
@@ -42,7 +42,7 @@ def describe(stats: dict[str, Any]) -> str:
 class DeformationReview:
     """A button and a readout in the Review tab; :meth:`show` when an episode opens."""
 
-    def __init__(self, gui: Any, session: Session) -> None:
+    def __init__(self, gui: Any, session: UiSession) -> None:
         self.session = session
         self.episode_id: int | None = None
         with gui.add_folder("STS deformation", expand_by_default=False):
