@@ -16,4 +16,7 @@ Where things are (nothing heavy is imported here):
   :mod:`models.evaluate` - rollouts on the twin, stored as episodes.
 - Jobs: ``python -m models.train_job`` / ``python -m models.eval_job`` (harness: ``backend.jobs.harness``);
   CLI: ``sts-studio train``, ``sts-studio eval``, ``sts-studio bench train``.
+
+May import: ``models``, ``backend`` (the store, the rig, the STS pipeline) and ``sim``;
+never ``studio``.
 """
