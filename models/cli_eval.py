@@ -1,5 +1,8 @@
 """``sts-studio eval MODEL``: roll a registered policy out on the twin, store every rollout.
 
+A thin shell over :class:`models.request.EvalRequest` (its fields are the options) and
+:func:`models.evaluate.evaluate`.
+
 The paper's protocol is 10 test episodes per trained seed at a fixed test seed: episode i
 uses seed ``test_seed + i``, so every policy meets the same start poses. A rollout the twin
 failed (not the policy) is listed as ``twin`` and counted apart; ``--json`` prints the
@@ -19,48 +22,27 @@ from backend.store import models as store_models
 from models.errors import ModelsError
 from models.evaluate import evaluate
 from models.policy import Policy
+from models.request import EvalRequest
 from sim.configs import ConfigError
-from sim.tasks import TASKS
 
 log = logging.getLogger(__name__)
 
 
-@dataclass
-class EvalConfig:
-    model: int = field(metadata={"help": "id of a trained model in the store", "positional": True})
-    task: str = field(default="FlatHandleOpen", metadata={"help": f"one of {', '.join(TASKS)}"})
-    episodes: int = field(default=10, metadata={"help": "test episodes"})
-    test_seed: int = field(default=1000, metadata={"help": "seed of the first test episode"})
-    max_steps: int | None = field(default=None, metadata={"help": "cut episodes short (checks)"})
-    physics_seed: int | None = field(
-        default=None,
-        metadata={
-            "help": "draw the twin's uncertain physics (sim.physics_domain) per episode from "
-            "this seed, recorded with each episode (default: nominal physics)"
-        },
-    )
+@dataclass(frozen=True, kw_only=True)
+class EvalConfig(EvalRequest):
+    """The evaluation request as options, with the data folder and ``--json``."""
+
     data: Path | None = field(default=None, metadata={"help": "data folder"})
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
-
-    def __post_init__(self) -> None:
-        if self.task not in TASKS:
-            raise ConfigError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}")
-        if self.episodes < 1:
-            raise ConfigError(f"--episodes must be at least 1, got {self.episodes}")
-        if self.max_steps is not None and self.max_steps < 1:
-            raise ConfigError(f"--max-steps must be at least 1, got {self.max_steps}")
 
 
 def run(config: EvalConfig) -> int:
     data_dir = Path(config.data) if config.data else default_data_dir()
     with st.Store.open_in(data_dir) as store:
         try:
-            model = store_models.get_model(store, model_id=config.model)
-        except st.NotFound:
-            known = [m.id for m in store_models.list_models(store)]
-            raise ConfigError(
-                f"no model {config.model} in {store.path}; known model ids: {known or '(none yet)'}"
-            ) from None
+            model = store_models.get_model(store, model_id=config.model_id)
+        except st.ModelNotFound as exc:
+            raise ConfigError(f"{exc} ({store.path})") from None
         try:
             policy = Policy.from_checkpoint(Path(model.checkpoint_path))
         except ModelsError as exc:

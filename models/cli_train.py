@@ -1,5 +1,8 @@
 """``sts-studio train DATASET``: train policies on a store dataset, one per seed, in-process.
 
+A thin shell over :class:`models.request.TrainRequest` (its fields are the options)
+and :func:`models.run_training.train_from_store`.
+
 Each seed's run is registered in the store's models table and its checkpoint written under
 ``<data>/models/...`` (see :mod:`models.run_training`). For training from the browser the
 studio starts :mod:`models.train_job` instead; both do the same work. Ctrl-C stops at the
@@ -10,16 +13,14 @@ from __future__ import annotations
 
 import logging
 import signal
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from backend import store as st
 from backend.datadir import default_data_dir
-from models.devices import DEVICES
+from backend.workflows.requests import MAX_SEED, Problems, request_of
 from models.errors import ModelsError, TrainingCancelled
-from models.observations import ALL_KEYS, OBSERVATION_SETS, parse_observation_set
-from models.profiles import PROFILES
-from models.request import TrainRequest
+from models.request import RequestError, TrainRequest
 from models.run_training import train_from_store
 from models.trainer import Progress
 from sim.configs import ConfigError
@@ -27,61 +28,33 @@ from sim.configs import ConfigError
 log = logging.getLogger(__name__)
 
 
-@dataclass
-class TrainConfig:
-    dataset: str = field(metadata={"help": "name of a dataset in the store", "positional": True})
-    observations: str = field(
-        default="all",
-        metadata={
-            "help": f"named set ({', '.join(OBSERVATION_SETS)}) or comma-separated keys "
-            f"from {', '.join(ALL_KEYS)}"
-        },
+@dataclass(frozen=True)
+class TrainConfig(TrainRequest):
+    """The training request as options, with one run per seed of ``--seeds`` (its
+    ``seed`` is not an option) and the data folder."""
+
+    seed: int = field(default=0, init=False, metadata={"cli": False})
+    seeds: tuple[int, ...] = field(
+        default=(TrainRequest.__dataclass_fields__["seed"].default,),
+        metadata={"help": "one run per seed"},
     )
-    profile: str = field(
-        default="cpu-small", metadata={"help": f"training profile: {', '.join(PROFILES)}"}
-    )
-    seeds: tuple[int, ...] = field(default=(0,), metadata={"help": "one run per seed"})
-    episodes: int | None = field(default=None, metadata={"help": "use only the first N episodes"})
-    steps: int | None = field(default=None, metadata={"help": "override the profile's steps"})
-    weights: Path | None = field(default=None, metadata={"help": "ImageNet resnet18 .pth file"})
-    resume: bool = field(default=False, metadata={"help": "continue existing checkpoints"})
-    device: str = field(default="auto", metadata={"help": "auto (CUDA if available), cpu, cuda"})
     data: Path | None = field(default=None, metadata={"help": "data folder"})
 
     def __post_init__(self) -> None:
+        p = Problems()
+        if not self.seeds:
+            p.add("seeds", "give one or more seeds")
+        for seed in self.seeds:
+            p.whole("seeds", seed, 0, MAX_SEED)
         try:
-            keys = parse_observation_set(self.observations)
-        except ModelsError as exc:
-            raise ConfigError(str(exc)) from None
-        if self.profile not in PROFILES:
-            raise ConfigError(f"unknown profile {self.profile!r}; valid: {', '.join(PROFILES)}")
-        if not self.seeds or any(s < 0 for s in self.seeds):
-            raise ConfigError("--seeds: give one or more non-negative integers")
-        for name in ("episodes", "steps"):
-            value = getattr(self, name)
-            if value is not None and value < 1:
-                raise ConfigError(f"--{name} must be at least 1, got {value}")
-        if self.weights is not None and not Path(self.weights).is_file():
-            raise ConfigError(f"--weights: no file at {self.weights}")
-        if self.device.split(":")[0] not in DEVICES:
-            raise ConfigError(f"--device {self.device!r}; valid: {', '.join(DEVICES)}")
-        self.keys = keys
+            super().__post_init__()
+        except RequestError as exc:  # one error with every problem
+            p.items += exc.problems
+        p.raise_if_any(RequestError)
 
     def requests(self) -> list[TrainRequest]:
-        return [
-            TrainRequest(
-                dataset=self.dataset,
-                observations=self.keys,
-                profile=self.profile,
-                seed=seed,
-                max_episodes=self.episodes,
-                steps=self.steps,
-                weights_path=str(self.weights) if self.weights else None,
-                resume=self.resume,
-                device=self.device,
-            )
-            for seed in self.seeds
-        ]
+        base = request_of(TrainRequest, self)
+        return [replace(base, seed=seed) for seed in self.seeds]
 
 
 def _progress(p: Progress) -> None:

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
-import torch
+from typing import TYPE_CHECKING
 
 from models.errors import ModelsError
+
+if TYPE_CHECKING:
+    import torch
 
 DEVICES = ("auto", "cpu", "cuda")
 
 
 def resolve_device(name: str | torch.device = "auto") -> torch.device:
     """A torch.device for ``name``; ModelsError if it is unknown or CUDA is asked for but absent."""
+    import torch  # here, so that checking a device name (models.request) loads no torch
+
     if isinstance(name, torch.device):
         return name
     base = name.split(":")[0]
@@ -36,6 +41,7 @@ def configure_threads(threads: int | None = None) -> int:
     import os
 
     import cv2
+    import torch
 
     if threads is None:
         threads = int(os.environ.get("STS_STUDIO_JOB_THREADS", "0") or 0) or None

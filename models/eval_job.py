@@ -1,9 +1,7 @@
 """An evaluation job: ``python -m models.eval_job --job-id N [--data DIR]``.
 
-Config (the job's frozen JSON object): ``model_id`` (a registered model), ``task``,
-``episodes`` (default 10), ``test_seed`` (default 1000: episode i uses seed test_seed + i),
-``max_steps`` (optional cut, for checks), ``physics_seed`` (optional: draw the twin's
-uncertain physics per episode, recorded with it). Every rollout is stored as a ``rollout`` episode
+Config (the job's frozen JSON object): the keys of :class:`models.request.EvalRequest`
+(``model_id``, ``task``, ``episodes``, ``test_seed``, ``max_steps``, ``physics_seed``). Every rollout is stored as a ``rollout`` episode
 with the model as its policy; progress is episodes done / episodes, the message says the
 last verdict, and ``result`` holds the success rate, the failures of the policy and of the
 twin counted apart (``policy_failures``, ``twin_failures``: a rollout the twin failed is
@@ -16,7 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -36,47 +34,10 @@ from models.devices import configure_threads
 from models.errors import EvaluationCancelled, ModelsError
 from models.evaluate import RolloutResult, evaluate
 from models.policy import Policy
-from models.request import RequestError
-from sim.tasks import TASKS
+from models.request import EvalRequest, RequestError
 
 log = logging.getLogger("models.eval_job")
 JOB_KIND = "evaluate"  # the kind the studio creates evaluation jobs with (a suggestion)
-
-
-@dataclass(frozen=True)
-class EvalRequest:
-    model_id: int
-    task: str
-    episodes: int = 10
-    test_seed: int = 1000
-    max_steps: int | None = None
-    physics_seed: int | None = None  # draw the twin's uncertain physics per episode
-
-    def __post_init__(self) -> None:
-        if self.task not in TASKS:
-            raise RequestError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}")
-        for name in ("model_id", "episodes", "test_seed", "max_steps", "physics_seed"):
-            value = getattr(self, name)
-            if value is None and name in ("max_steps", "physics_seed"):
-                continue
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise RequestError(f"{name}: {value!r} is not a non-negative integer")
-        if self.episodes < 1 or self.max_steps == 0:
-            raise RequestError("episodes and max_steps must be at least 1")
-
-    @classmethod
-    def from_config(cls, config: Any) -> EvalRequest:
-        known = [f.name for f in fields(cls)]
-        if not isinstance(config, dict):
-            raise RequestError("an evaluation job config is a JSON object")
-        unknown = sorted(set(config) - set(known))
-        missing = [k for k in ("model_id", "task") if k not in config]
-        if unknown or missing:
-            raise RequestError(
-                f"evaluation config: unknown keys {unknown}, missing {missing}; "
-                f"valid keys: {', '.join(known)}"
-            )
-        return cls(**config)
 
 
 def run_job(store: st.Store, data_dir: Path, job_id: int) -> int:

@@ -11,11 +11,28 @@ backend and the models can use them without importing the studio. Standard libra
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 
 class ConfigError(ValueError):
-    """A config value is invalid; the message says what would be valid."""
+    """A config value is invalid; the message says what would be valid.
+
+    ``problems``: ``(field, problem)`` pairs, when the error is about named fields of a
+    request (e.g. ``("steps", "must be at least 1; ...")``). The message then reads
+    ``field problem; field problem``, and each surface may name the fields its own way
+    (:meth:`naming`: ``--steps`` on the command line, ``steps`` in a JSON body).
+    """
+
+    def __init__(self, message: str = "", problems: Iterable[tuple[str, str]] = ()) -> None:
+        self.problems: tuple[tuple[str, str], ...] = tuple(problems)
+        super().__init__(message or self.naming({}))
+
+    def naming(self, names: Mapping[str, str]) -> str:
+        """The message with each problem's field called ``names[field]`` (default: as is)."""
+        if not self.problems:
+            return str(self)
+        return "; ".join(f"{names.get(f, f)} {p}" for f, p in self.problems)
 
 
 @dataclass(frozen=True)

@@ -82,6 +82,18 @@ def _set_sts_optics(name: str | None) -> None:
     os.environ[STS_OPTICS_ENV] = check_sts_optics(name)
 
 
+def option_names(parser: argparse.ArgumentParser) -> dict[str, str]:
+    """argparse dest (a config field) -> how the command line spells it (``--steps``,
+    ``DATASET``), to name the fields of a ConfigError's problems."""
+    names = {}
+    for action in parser._actions:  # argparse has no public list of its actions
+        long = [o for o in action.option_strings if o.startswith("--")]
+        spelled = long[0] if long else action.metavar
+        if isinstance(spelled, str):
+            names[action.dest] = spelled
+    return names
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -127,7 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = config_from_namespace(config_cls, ns)
         result = _resolve(chosen.run)(config)
     except ConfigError as exc:
-        parser.exit(2, f"sts-studio {chosen.name}: error: {exc}\n")
+        parser.exit(2, f"sts-studio {chosen.name}: error: {exc.naming(option_names(parser))}\n")
     except KeyboardInterrupt:
         return 130
     return int(result or 0)

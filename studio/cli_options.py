@@ -2,8 +2,10 @@
 
 Every ``sts-studio`` subcommand takes one dataclass config (declared as in
 :mod:`sim.configs`). Its fields become
-options (``foo_bar`` -> ``--foo-bar``); field metadata may carry ``help`` and
-``positional=True``. Supported field types: ``int``, ``float``, ``str``,
+options (``foo_bar`` -> ``--foo-bar``); field metadata may carry ``help``,
+``positional=True``, ``flag`` (the option's name when it is not the field's, e.g.
+``flag="fm"`` -> ``--fm`` for ``force_matching``; the argparse dest stays the field's
+name) and ``cli=False`` (a field the command line does not offer, e.g. a job-only one). Supported field types: ``int``, ``float``, ``str``,
 ``bool`` (``--x`` / ``--no-x``), ``pathlib.Path``, ``Literal[...]`` (choices),
 ``X | None`` of those, and ``tuple[X, ...]`` / ``list[X]`` (one or more
 values). A config validates itself in ``__post_init__`` and raises
@@ -50,7 +52,7 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
     """Add one option per field of the dataclass ``cls`` to ``parser``."""
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        if not f.init:
+        if not f.init or f.metadata.get("cli", True) is False:
             continue
         tp, _optional = _unwrap_optional(hints[f.name])
         help_text = f.metadata.get("help", "")
@@ -61,7 +63,8 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         )
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         positional = f.metadata.get("positional", False)
-        flag = "--" + f.name.replace("_", "-")
+        name = f.metadata.get("flag", f.name)
+        flag = "--" + name.replace("_", "-")
         if tp is bool:
             parser.add_argument(
                 flag,
@@ -79,8 +82,11 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
             nargs = "+"
         else:
             conv, choices = _scalar_parser(tp)
-        shown = f" (default: {default})" if not required and default not in (None, "") else ""
+        text = " ".join(map(str, default)) if isinstance(default, tuple | list) else default
+        shown = f" (default: {text})" if not required and default not in (None, "") else ""
         kwargs: dict[str, Any] = {"type": conv, "help": help_text + shown}
+        if name != f.name and not positional:
+            kwargs["metavar"] = name.upper()
         if choices is not None:
             kwargs["choices"] = choices
         if nargs:
@@ -89,7 +95,7 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
             if not required:
                 kwargs["nargs"] = "?"
                 kwargs["default"] = default
-            parser.add_argument(f.name, metavar=f.name.upper(), **kwargs)
+            parser.add_argument(f.name, metavar=name.upper(), **kwargs)
         else:
             parser.add_argument(flag, dest=f.name, default=default, required=required, **kwargs)
 

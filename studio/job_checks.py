@@ -1,12 +1,14 @@
 """Job configs checked at submission, before a job row or a process exists.
 
 The backend starts job modules by name and never imports ``models``; so the checks
-that need the models package's vocabulary (observation sets and keys, training
-profiles) live here, at the studio layer that assembles the app, and wrap the
-backend's launchers: ``POST /jobs`` and the UI's Train and Evaluate tabs get a 422
-(:class:`backend.store.InvalidValue`) that lists every problem and the valid choices
-(datasets in the store, observation sets and keys, profiles, tasks), instead of a job
-that fails later with "training config lacks 'observations'".
+live here, at the studio layer that assembles the app, and wrap the backend's
+launchers. A config is checked by building the job's own request
+(:class:`models.request.TrainRequest`, :class:`models.request.EvalRequest`,
+:class:`backend.workflows.requests.VariantsRequest`: the same checks and defaults as
+the job and the CLI) plus what only the store knows (the dataset, the model):
+``POST /jobs`` and the UI's Train and Evaluate tabs get a 422
+(:class:`backend.store.InvalidValue`) that lists every problem and the valid choices,
+instead of a job that fails later.
 """
 
 from __future__ import annotations
@@ -17,84 +19,71 @@ from typing import Any
 from backend import store as st
 from backend.jobs.launchers import JOB_LAUNCHERS as BACKEND_LAUNCHERS
 
-MAX_SEED = 2**31 - 1
-MAX_STEPS = 1_000_000  # optimiser steps (the paper profile takes 20k)
-MAX_EPISODES = 1000  # rollouts per evaluation job
-
 Check = Callable[[st.Store, Mapping[str, Any]], list[str]]
 
 
-def _vocabulary() -> tuple[dict[str, tuple[str, ...]], tuple[str, ...], tuple[str, ...]]:
-    """Observation sets, observation keys and training profiles (no torch import)."""
-    from models.observations import ALL_KEYS, OBSERVATION_SETS
-    from models.profiles import PROFILES
+def _request_problems(build: Callable[[Any], Any], config: Mapping[str, Any]) -> list[str]:
+    """The problems the request finds with ``config`` (its own checks, every one)."""
+    from sim.configs import ConfigError
 
-    return dict(OBSERVATION_SETS), tuple(ALL_KEYS), tuple(PROFILES)
-
-
-def _integer(config: Mapping[str, Any], key: str, lo: int, hi: int, *, required: bool) -> list[str]:
-    if key not in config or config[key] is None:
-        return [f"{key}: missing; give a whole number {lo} to {hi}"] if required else []
-    value = config[key]
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        return [f"{key}: {value!r} is not valid; give a whole number {lo} to {hi}"]
+    try:
+        build(dict(config))
+    except ConfigError as exc:
+        return [f"{f} {p}" for f, p in exc.problems] if exc.problems else [str(exc)]
     return []
+
+
+def _dataset_problems(store: st.Store, name: Any) -> list[str]:
+    datasets = [d.name for d in st.list_datasets(store)]
+    if name in datasets:
+        return []
+    have = ", ".join(datasets) or "none yet (save one from Review's search)"
+    return [f"dataset {name!r} is not in the store; valid datasets: {have}"]
 
 
 def check_train(store: st.Store, config: Mapping[str, Any]) -> list[str]:
     """Problems with a training config (empty when it is fine)."""
-    sets, keys, profiles = _vocabulary()
-    problems = []
-    datasets = [d.name for d in st.list_datasets(store)]
-    name = config.get("dataset")
-    if name not in datasets:
-        have = ", ".join(datasets) or "none yet (save one from Review's search)"
-        problems.append(f"dataset: {name!r} is not in the store; valid datasets: {have}")
-    obs = config.get("observations")
-    valid_obs = f"a named set ({', '.join(sets)}) or a list of keys ({', '.join(keys)})"
-    if obs is None:
-        problems.append(f"observations: missing; give {valid_obs}")
-    else:
-        given = obs.split(",") if isinstance(obs, str) and obs not in sets else obs
-        if isinstance(given, str):
-            given = [given]
-        if not isinstance(given, list | tuple) or not given:
-            problems.append(f"observations: {obs!r} is not valid; give {valid_obs}")
-        else:
-            unknown = [k for k in given if not isinstance(k, str) or k.strip() not in keys]
-            if unknown and not (isinstance(obs, str) and obs in sets):
-                problems.append(f"observations: unknown {unknown}; give {valid_obs}")
-    profile = config.get("profile", "cpu-small")
-    if profile not in profiles:
-        problems.append(f"profile: {profile!r} is not known; valid profiles: {', '.join(profiles)}")
-    problems += _integer(config, "seed", 0, MAX_SEED, required=False)
-    problems += _integer(config, "steps", 1, MAX_STEPS, required=False)
-    problems += _integer(config, "max_episodes", 1, 10**6, required=False)
-    return problems
+    from models.request import TrainRequest
+
+    problems = _dataset_problems(store, config.get("dataset"))
+    return problems + [
+        p
+        for p in _request_problems(TrainRequest.from_config, config)
+        if not (problems and p.startswith("dataset "))  # said once, with the valid ones
+    ]
 
 
 def check_evaluate(store: st.Store, config: Mapping[str, Any]) -> list[str]:
     """Problems with an evaluation config (empty when it is fine)."""
-    from sim.tasks import TASKS
+    from models.request import EvalRequest
 
-    problems = []
+    problems = _request_problems(EvalRequest.from_config, config)
     model_id = config.get("model_id")
-    if isinstance(model_id, bool) or not isinstance(model_id, int):
-        problems.append(f"model_id: {model_id!r} is not a model id (see GET /models)")
-    else:
+    if isinstance(model_id, int) and not isinstance(model_id, bool) and not problems:
         try:
             st.get_model(store, model_id=model_id)
-        except st.NotFound:
-            problems.append(f"model_id: no model {model_id} in the store (see GET /models)")
-    task = config.get("task")
-    if task is not None and task not in TASKS:
-        problems.append(f"task: {task!r} is not known; valid tasks: {', '.join(TASKS)}")
-    problems += _integer(config, "episodes", 1, MAX_EPISODES, required=False)
-    problems += _integer(config, "test_seed", 0, MAX_SEED, required=False)
+        except st.ModelNotFound as exc:
+            problems.append(f"model_id: {exc}")
     return problems
 
 
-CHECKS: dict[str, Check] = {"train": check_train, "evaluate": check_evaluate}
+def check_variants(store: st.Store, config: Mapping[str, Any]) -> list[str]:
+    """Problems with a dataset-variants config (empty when it is fine)."""
+    from backend.workflows.requests import VariantsRequest
+
+    problems = _dataset_problems(store, config.get("dataset"))
+    return problems + [
+        p
+        for p in _request_problems(VariantsRequest.from_config, config)
+        if not (problems and p.startswith("dataset "))
+    ]
+
+
+CHECKS: dict[str, Check] = {
+    "train": check_train,
+    "evaluate": check_evaluate,
+    "variants": check_variants,
+}
 
 
 def checked(kind: str, launch: Callable[..., st.Job], check: Check) -> Callable[..., st.Job]:

@@ -22,6 +22,7 @@ from backend.store.calibrations import (
     get_calibration,
     get_calibration_plot,
     list_calibrations,
+    require_active_calibration,
 )
 from backend.store.corrections import (
     LabelCorrection,
@@ -43,6 +44,8 @@ from backend.store.errors import (
     Conflict,
     EpisodeClosed,
     InvalidValue,
+    ModelNotFound,
+    NoActiveCalibration,
     NotFound,
     SchemaError,
     SchemaTooNew,
@@ -87,6 +90,8 @@ __all__ = [
     "Job",
     "LabelCorrection",
     "Model",
+    "ModelNotFound",
+    "NoActiveCalibration",
     "NotFound",
     "Page",
     "SchemaError",
@@ -129,6 +134,7 @@ __all__ = [
     "recover_interrupted",
     "register_model",
     "request_cancel",
+    "require_active_calibration",
     "resolve_dataset",
     "restore_episode",
     "update_job",

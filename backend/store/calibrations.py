@@ -15,7 +15,7 @@ import sqlite_utils
 
 from backend.store import values as v
 from backend.store.database import Store
-from backend.store.errors import InvalidValue, NotFound
+from backend.store.errors import InvalidValue, NoActiveCalibration, NotFound
 from backend.store.images import is_png
 from backend.store.records import Calibration
 
@@ -145,3 +145,11 @@ def active_calibration(store: Store) -> Calibration | None:
     db = store.db
     rows = list(db.query("SELECT * FROM calibrations WHERE active = 1"))
     return _from_row(db, rows[0], False) if rows else None
+
+
+def require_active_calibration(store: Store) -> Calibration:
+    """The active calibration; :class:`NoActiveCalibration` (404) when none is active."""
+    cal = active_calibration(store)
+    if cal is None:
+        raise NoActiveCalibration()
+    return cal

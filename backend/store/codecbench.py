@@ -186,8 +186,8 @@ def _episodes(cfg: BenchCodecsConfig, scratch: Path) -> list[dict[str, Any]]:
         store = st.Store.open_in(cfg.data if cfg.data is not None else default_data_dir())
         ids = list(cfg.episodes)
     else:
-        from backend.workflows.cli import collect_demos
         from backend.workflows.headless import HeadlessRig
+        from backend.workflows.service import collect_demos
 
         store = st.Store.open_in(scratch)
         rig = HeadlessRig(store=store)

@@ -74,3 +74,31 @@ class StoreBusy(StoreError):
 
 class StoreClosed(StoreError):
     """The store was used after :meth:`Store.close`."""
+
+
+class NoActiveCalibration(NotFound):
+    """Force matching (or ``GET /calibrations/active``) needs an active calibration and
+    none is active. The one refusal every surface (CLI, HTTP, UI) gives."""
+
+    def __init__(self) -> None:
+        self.what, self.key = "calibration", "active"
+        StoreError.__init__(
+            self,
+            "no calibration is active; force matching needs one: run a calibration and "
+            "accept it (sts-studio calibrate, the rig program 'calibrate' or the Calibrate "
+            "tab), or activate a stored one (POST /calibrations/{id}/activate); or replay "
+            "without force matching",
+        )
+
+
+class ModelNotFound(NotFound):
+    """No registered model has this id; the message lists the ids there are."""
+
+    def __init__(self, model_id: object, known: Iterable[int]) -> None:
+        self.what, self.key = "model", model_id
+        ids = list(known)
+        StoreError.__init__(
+            self,
+            f"no model {model_id!r} in the store; known model ids: "
+            + (str(ids) if ids else "none yet (train one)"),
+        )

@@ -12,7 +12,7 @@ from typing import Any
 
 from backend.store import values as v
 from backend.store.database import Store
-from backend.store.errors import InvalidValue, NotFound
+from backend.store.errors import InvalidValue, ModelNotFound, NotFound
 from backend.store.records import Model
 
 
@@ -86,7 +86,8 @@ def get_model(store: Store, *, model_id: int) -> Model:
         raise InvalidValue("model_id", f"{model_id!r} is not an integer id")
     rows = list(store.db.query("SELECT * FROM models WHERE id = ?", (model_id,)))
     if not rows:
-        raise NotFound("model", model_id)
+        known = [int(r["id"]) for r in store.db.query("SELECT id FROM models ORDER BY id")]
+        raise ModelNotFound(model_id, known)
     return _from_row(rows[0])
 
 

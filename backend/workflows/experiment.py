@@ -17,27 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
+from backend.workflows.requests import ReplayFmRequest, parse_sweep
 from sim.configs import ConfigError
 
 
-@dataclass
-class ReplayFmConfig:
-    demos: int = field(default=20, metadata={"help": "scripted demos per task"})
-    tasks: tuple[str, ...] = field(
-        default=("FlatHandleOpen", "FlatHandleClose", "GlassKnobOpen", "GlassKnobClose"),
-        metadata={"help": "tasks to run"},
-    )
-    seed: int = field(default=0, metadata={"help": "first demo seed"})
+@dataclass(frozen=True, kw_only=True)
+class ReplayFmConfig(ReplayFmRequest):
+    """The experiment's request plus where its episodes, plot and JSON go."""
+
     data: Path | None = field(
         default=None,
         metadata={"help": "data folder to keep the episodes (default: a temporary one)"},
-    )
-    sweep: str | None = field(
-        default=None,
-        metadata={
-            "help": "PARAM=V1,V2,...: run once per value of a physics parameter "
-            "(sim.physics_domain), one row per value, and plot success against it"
-        },
     )
     plot: Path | None = field(
         default=None,
@@ -46,42 +36,13 @@ class ReplayFmConfig:
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
-        from sim.tasks import TASKS
-
-        if self.sweep is not None:
-            parse_sweep(self.sweep)
         if self.plot is not None and not Path(self.plot).parent.is_dir():
             # checked now, not after the sweep's runs
             raise ConfigError(
                 f"--plot {self.plot}: folder {Path(self.plot).parent} does not exist; "
                 "give a path in an existing folder"
             )
-        if self.demos < 1:
-            raise ConfigError(f"--demos must be a positive count, got {self.demos}")
-        bad = [t for t in self.tasks if t not in TASKS]
-        if bad:
-            raise ConfigError(f"unknown tasks {bad}; valid tasks: {', '.join(TASKS)}")
-
-
-def parse_sweep(text: str) -> tuple[str, list[float]]:
-    """``"PARAM=V1,V2,..."`` -> (PARAM, [V1, V2, ...]); ConfigError naming what is valid."""
-    from sim.physics_domain import PHYSICS, parameter
-
-    name, sep, values = text.partition("=")
-    name = name.strip()
-    if not sep or not values.strip():
-        raise ConfigError(
-            f"--sweep takes PARAM=V1,V2,... (e.g. hinge_stiffness=4,8), got {text!r}; "
-            f"valid parameters: {', '.join(PHYSICS)}"
-        )
-    p = parameter(name)
-    try:
-        parsed = [float(v) for v in values.split(",") if v.strip()]
-    except ValueError:
-        raise ConfigError(
-            f"--sweep {name}: values must be numbers separated by commas, got {values!r}"
-        ) from None
-    return name, [p.check(v) for v in parsed]
+        super().__post_init__()
 
 
 def true_normal_force(store, episode_id: int) -> np.ndarray:
@@ -103,9 +64,14 @@ def measure(cfg: ReplayFmConfig, physics: dict[str, float] | None = None, calibr
     ``calibration_run`` is the one used)."""
     from backend import store as st
     from backend.workflows.calibrate import calibration_program, store_calibration
-    from backend.workflows.cli import collect_demos, force_error, relative_error, replay_dataset
     from backend.workflows.headless import HeadlessRig
     from backend.workflows.replay import RawDemo
+    from backend.workflows.service import (
+        collect_demos,
+        force_error,
+        relative_error,
+        replay_dataset,
+    )
 
     tmp = None
     if cfg.data is None:

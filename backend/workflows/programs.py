@@ -1,46 +1,31 @@
 """The workflows offered over HTTP as rig programs (``POST /rig/programs/{name}``).
 
-``sts-studio serve`` loads :data:`PROGRAMS`; each entry validates its request body with a
-pydantic model and runs in the rig thread under the caller's control lease. Results are
-JSON-ready dicts (``GET /rig/program``).
+``sts-studio serve`` loads :data:`PROGRAMS`; each entry names the workflow's request
+dataclass (:mod:`backend.workflows.requests`), from which the route derives the strict
+JSON body (:func:`backend.api.schemas.requests.request_model`), and a program taking the
+validated request; it runs in the rig thread under the caller's control lease. Results
+are JSON-ready dicts (``GET /rig/program``).
 """
 
 from __future__ import annotations
 
-from typing import Literal
-
-from pydantic import BaseModel, Field
-
 from backend.server import ProgramSpec
-from backend.workflows.calibrate import CalibrationRunConfig, calibration_program, store_calibration
-from backend.workflows.calibration import Calibration
-from backend.workflows.replay import LabelSource, RawDemo, replay_program, switch_step_for
-from backend.workflows.teach import scripted_teach_program
-
-TaskName = Literal["FlatHandleOpen", "FlatHandleClose", "GlassKnobOpen", "GlassKnobClose"]
-
-
-class CalibrateParams(BaseModel):
-    seed: int = Field(0, ge=0, le=2**31 - 1, description="seed of the start perturbations")
-    accept: bool = Field(False, description="make the fit the active calibration")
-    axes: list[Literal["x", "y", "z", "tz"]] = Field(default=["z"], min_length=1)
+from backend.workflows.requests import CalibrateRequest, ReplayEpisodeRequest, ScriptedDemoRequest
+from backend.workflows.service import (
+    calibrate_program,
+    matching_calibration,
+    replay_args,
+    scripted_demo_program,
+)
 
 
-def calibrate(robot, ctx, seed: int = 0, accept: bool = False, axes: list[str] | None = None):
-    run = yield from calibration_program(
-        robot, ctx, CalibrationRunConfig(seed=seed, matched_axes=tuple(axes or ["z"]))
-    )
-    cal_id = store_calibration(ctx.store, run, accept=accept) if ctx.store is not None else None
-    return {"calibration_id": cal_id, "active": accept, "fits": run.report()}
+def calibrate(robot, ctx, request: CalibrateRequest):
+    run, cal_id = yield from calibrate_program(robot, ctx, request)
+    return {"calibration_id": cal_id, "active": request.accept, "fits": run.report()}
 
 
-class ScriptedDemoParams(BaseModel):
-    task: TaskName
-    seed: int = Field(0, ge=0, le=2**31 - 1)
-
-
-def scripted_demo(robot, ctx, task: str, seed: int = 0):
-    res = yield from scripted_teach_program(robot, ctx, task, seed)
+def scripted_demo(robot, ctx, request: ScriptedDemoRequest):
+    res = yield from scripted_demo_program(robot, ctx, request)
     return {
         "episode_id": res.episode_id,
         "steps": res.steps,
@@ -49,39 +34,13 @@ def scripted_demo(robot, ctx, task: str, seed: int = 0):
     }
 
 
-class ReplayParams(BaseModel):
-    raw_episode_id: int = Field(..., ge=1, description="the raw demo to replay")
-    force_matching: bool = Field(True, description="use the active calibration")
-    labels: Literal["first_contact", "tactile", "visual"] = "first_contact"
+def replay(robot, ctx, request: ReplayEpisodeRequest):
+    from backend.workflows.replay import RawDemo, replay_program
 
-
-def replay(
-    robot,
-    ctx,
-    raw_episode_id: int,
-    force_matching: bool = True,
-    labels: LabelSource = "first_contact",
-):
-    from backend import store as st
-
-    raw = RawDemo.from_store(ctx.store, raw_episode_id)
-    calibration, cal_id = None, None
-    if force_matching:
-        active = st.active_calibration(ctx.store)
-        if active is None:
-            raise ValueError(
-                "force matching needs an active calibration; run 'calibrate' with accept first"
-            )
-        calibration, cal_id = Calibration.from_dict(active.params), active.id
-    res = yield from replay_program(
-        robot,
-        ctx,
-        raw,
-        calibration=calibration,
-        calibration_id=cal_id,
-        labels=labels,
-        switch_at=switch_step_for(labels, raw) if labels == "first_contact" else None,
-    )
+    raw = RawDemo.from_store(ctx.store, request.raw_episode_id)
+    calibration, cal_id = matching_calibration(ctx.store, request.force_matching)
+    kwargs = replay_args(ctx.store, raw, request.labels, calibration, cal_id)
+    res = yield from replay_program(robot, ctx, raw, **kwargs)
     return {
         "episode_id": res.episode_id,
         "outcome": res.outcome,
@@ -92,12 +51,14 @@ def replay(
 
 PROGRAMS = {
     "calibrate": ProgramSpec(
-        calibrate, CalibrateParams, "run the autonomous calibration and store the fit"
+        calibrate, CalibrateRequest, "run the autonomous calibration and store the fit"
     ),
     "scripted-demo": ProgramSpec(
-        scripted_demo, ScriptedDemoParams, "reset a task and let the twin's virtual human teach it"
+        scripted_demo,
+        ScriptedDemoRequest,
+        "reset a task and let the twin's virtual human teach it",
     ),
     "replay": ProgramSpec(
-        replay, ReplayParams, "replay a raw demo (force-matched or not) with mode labels"
+        replay, ReplayEpisodeRequest, "replay a raw demo (force-matched or not) with mode labels"
     ),
 }

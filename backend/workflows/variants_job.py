@@ -1,7 +1,8 @@
 """Dataset variants as a job: ``python -m backend.workflows.variants_job --job-id N``.
 
 Re-replays every raw demo behind a dataset as another variant (DESIGN.md section 1,
-workflow 4) and stores the successful replays as a new dataset. Config:
+workflow 4) and stores the successful replays as a new dataset. Config: the keys of
+:class:`backend.workflows.requests.VariantsRequest`:
 
 - ``dataset``: a dataset of raw demos, or of replays (their raw demos are used);
 - ``variant``: ``no_fm`` (no force matching, labels copied from the earlier replay of the
@@ -31,10 +32,9 @@ from backend.jobs.harness import (
     CancelWatch,
     job_main,
 )
+from backend.workflows.requests import VariantsRequest
 
 log = logging.getLogger("backend.workflows.variants_job")
-
-VARIANTS = ("no_fm", "fm", "tactile_only", "visual_only")
 
 
 def raw_ids_of(store: st.Store, dataset: str) -> list[int]:
@@ -50,26 +50,17 @@ def raw_ids_of(store: st.Store, dataset: str) -> list[int]:
 
 
 def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
-    from backend.workflows.cli import _copied_switch, replay_dataset
     from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import copied_switch, replay_dataset
     from sim.configs import ConfigError
 
-    cfg = dict(job.config)
-    variant = cfg.get("variant")
-    dataset = cfg.get("dataset")
-    if variant not in VARIANTS or not isinstance(dataset, str):
-        st.update_job(
-            store,
-            job_id=job.id,
-            status="failed",
-            message=f"bad config: need 'dataset' (a name) and 'variant' (one of {', '.join(VARIANTS)})",
-        )
-        return EXIT_CONFIG
     try:
-        raw_ids = raw_ids_of(store, dataset)
-    except st.NotFound as exc:
+        request = VariantsRequest.from_config(job.config)
+        raw_ids = raw_ids_of(store, request.dataset)
+    except (ConfigError, st.NotFound) as exc:
         st.update_job(store, job_id=job.id, status="failed", message=f"bad config: {exc}")
         return EXIT_CONFIG
+    dataset, variant = request.dataset, request.variant
     if not raw_ids:
         st.update_job(
             store,
@@ -80,7 +71,7 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
         return EXIT_CONFIG
     fm = variant == "fm" or (
         variant in ("tactile_only", "visual_only")
-        and cfg.get("force_matching", True)
+        and request.force_matching
         and st.active_calibration(store) is not None
     )
     rig = HeadlessRig(store=store)
@@ -98,7 +89,7 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
                 return EXIT_CANCELLED
             if variant in ("no_fm", "fm"):
                 try:
-                    _copied_switch(store, rid)
+                    copied_switch(store, rid)
                     labels = "copy"
                 except ConfigError:
                     labels = "first_contact"
@@ -119,7 +110,7 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
         return EXIT_FAILED
     finally:
         rig.close()
-    name = cfg.get("out") or f"{dataset}-{variant}"
+    name = request.out_name
     result: dict[str, Any] = {"episodes": done, "dataset": None, "replays": len(raw_ids)}
     if done:
         ds = st.create_dataset(

@@ -20,8 +20,8 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from backend import store as st
-from backend.workflows.calibration import Calibration
 from backend.workflows.replay import MAX_COUNT_IN_S, RawDemo, replay_program
+from backend.workflows.service import matching_calibration
 from studio.ui import forms
 
 if TYPE_CHECKING:
@@ -99,15 +99,7 @@ class ReplayPanel:
         try:
             episode_id = forms.option_id("Raw demo", self.demo.value, "teach a raw demo first")
             raw = RawDemo.from_store(s.store, episode_id)
-            cal, cal_id = None, None
-            if self.matching.value:
-                record = st.active_calibration(s.store)
-                if record is None:
-                    raise forms.FormError(
-                        "force matching needs an active calibration: run and accept one in "
-                        "the Calibrate tab, or untick force matching"
-                    )
-                cal, cal_id = Calibration.from_dict(record.params), record.id
+            cal, cal_id = matching_calibration(s.store, bool(self.matching.value))
             speed = SPEEDS[forms.choice("Replay speed", self.speed.value, SPEEDS)]
             if speed != 1.0 and s.rig.kind != "twin":
                 raise forms.FormError(

@@ -36,8 +36,9 @@ def test_unknown_dataset_profile_and_observations_are_422_listing_the_valid_ones
     assert "'nope'" in detail and "'huge'" in detail and "everything" in detail
     code, detail = _post(s, {"dataset": "demos", "observations": ["wrist_rgb", "smell"]})
     assert code == 422 and "'smell'" in detail and "sts_rgb" in detail
-    code, detail = _post(s, {"dataset": "demos"})
-    assert code == 422 and "observations: missing" in detail
+    # observations default to "all" (as on the command line); an empty set is refused
+    code, detail = _post(s, {"dataset": "demos", "observations": []})
+    assert code == 422 and "at least one key" in detail and "sts_rgb" in detail
     for steps in (2.5, -1, 0, 10**9, "abc", True):
         code, detail = _post(s, {"dataset": "demos", "observations": "all", "steps": steps})
         assert code == 422 and "steps" in detail and "1 to 1000000" in detail, steps

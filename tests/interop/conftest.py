@@ -22,8 +22,8 @@ if str(HERE) not in sys.path:
 @pytest.fixture(scope="session")
 def twin_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A data folder whose store holds dataset ``demos`` (2 raw demos + 1 replay), closed."""
-    from backend.workflows.cli import collect_demos, replay_dataset
     from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos, replay_dataset
 
     data = tmp_path_factory.mktemp("twin-data")
     store = st.Store.open_in(data)

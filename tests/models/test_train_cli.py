@@ -49,7 +49,7 @@ def test_train_two_seeds_registers_two_models(data_dir, capsys):
     "extra, msg",
     [
         (["--observations", "wrist,depth"], "valid keys: wrist_rgb, sts_rgb, rel_pose"),
-        (["--profile", "gpu-huge"], "valid: paper, cpu-small"),
+        (["--profile", "gpu-huge"], "valid profiles: paper, cpu-small"),
         (["--steps", "0"], "--steps must be at least 1"),
     ],
 )

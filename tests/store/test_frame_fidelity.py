@@ -22,8 +22,8 @@ pytestmark = pytest.mark.slow
 
 
 def test_f_tilde_from_stored_sts_frames_matches_the_live_reading(tmp_path: Path) -> None:
-    from backend.workflows.cli import collect_demos
     from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos
 
     data = tmp_path / "data"
     store = st.Store.open_in(data)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from backend import store as st
-from backend.workflows.cli import _copied_switch
+from backend.workflows.service import copied_switch
 
 POSE = [0.5, 0.0, 0.4, 1.0, 0.0, 0.0, 0.0]
 
@@ -44,13 +44,13 @@ def _replay(store: st.Store, switch: int, n: int = 8) -> tuple[int, int]:
 def test_a_correction_is_kept_with_provenance_and_used_by_a_copying_replay(tmp_path: Path):
     with st.Store.open_in(tmp_path) as store:
         raw, rep = _replay(store, switch=5)
-        assert st.effective_switch_step(store, episode_id=rep) == 5 == _copied_switch(store, raw)
+        assert st.effective_switch_step(store, episode_id=rep) == 5 == copied_switch(store, raw)
         first = st.correct_switch_step(store, episode_id=rep, switch_step=3, corrected_by="ui-0")
         assert (first.recorded_step, first.switch_step, first.corrected_by) == (5, 3, "ui-0")
         assert first.corrected_at.startswith("20")  # UTC ISO 8601
         st.correct_switch_step(store, episode_id=rep, switch_step=2, corrected_by="ui-1")
         assert [c.switch_step for c in st.label_corrections(store, episode_id=rep)] == [3, 2]
-        assert st.effective_switch_step(store, episode_id=rep) == 2 == _copied_switch(store, raw)
+        assert st.effective_switch_step(store, episode_id=rep) == 2 == copied_switch(store, raw)
         labels = [s.mode_label for s in st.get_steps(store, episode_id=rep)]
         assert labels.index("tactile") == 5  # the committed episode did not change
         for bad, why in ((8, "outside the replay's steps 0 to 7"), (-1, "outside"), (2.5, "whole")):

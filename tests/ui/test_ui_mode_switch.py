@@ -13,7 +13,7 @@ import pytest
 from ui_helpers import choose, click, scripted_demo, shot, tab, viser_client, wait_text
 
 from backend import store as st
-from backend.workflows.cli import _copied_switch
+from backend.workflows.service import copied_switch
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -95,7 +95,7 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     assert (c.switch_step, c.recorded_step, c.corrected_by) == (target, switched, session.client_id)
     assert c.corrected_at  # when, UTC
     # what a re-replay of a dataset variant copies (labels="copy"): the corrected step
-    assert _copied_switch(store, raw.id) == target
+    assert copied_switch(store, raw.id) == target
     assert [s.mode_label for s in st.get_steps(store, episode_id=replay.id)].index(
         "tactile"
     ) == switched  # the committed replay itself is unchanged

@@ -4,8 +4,8 @@ import pytest
 
 from backend import store as st
 from backend.workflows.calibrate import CalibrationRunConfig, calibration_program
-from backend.workflows.cli import collect_demos
 from backend.workflows.headless import HeadlessRig
+from backend.workflows.service import collect_demos
 
 
 @pytest.fixture(scope="module")

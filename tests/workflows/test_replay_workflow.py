@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.workflows.cli import force_error
 from backend.workflows.replay import RawDemo, replay_program, switch_step_for
+from backend.workflows.service import force_error
 from studio.cli import main
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.workflows.cli import collect_demos, replay_dataset, twin_failures
+from backend.workflows.service import collect_demos, replay_dataset, twin_failures
 from sim.sts.deformation import DeformationModel
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Path
+from fastapi import APIRouter, Path
 from fastapi.responses import Response
 
 from backend import store as st
@@ -31,10 +31,7 @@ def list_calibrations(store: StoreDep) -> Any:
 
 @router.get("/active", response_model=CalibrationOut, responses=ERRORS)
 def get_active(store: StoreDep) -> Any:
-    cal = st.active_calibration(store)
-    if cal is None:
-        raise HTTPException(404, "no calibration is active; activate one (POST .../activate)")
-    return _out(cal)
+    return _out(st.require_active_calibration(store))  # NoActiveCalibration: 404
 
 
 @router.get("/{calibration_id}", response_model=CalibrationOut, responses=ERRORS)

@@ -2,7 +2,10 @@
 
 The studio's ``programs`` registry (:class:`backend.server.ProgramSpec` by name) decides
 what is offered; ``POST /rig/programs/{name}`` validates the body with the program's
-parameter model and starts it under the caller's lease. Progress and the result are at
+parameters and starts it under the caller's lease. The parameters are a workflow's
+request dataclass (the body is derived from it by
+:func:`backend.api.schemas.requests.request_model`; the program gets ``request=``) or a
+pydantic model (the program gets its fields as keyword arguments). Progress and the result are at
 ``GET /rig/program`` and in the stream; ``POST /rig/program/cancel`` stops it.
 """
 
@@ -15,9 +18,16 @@ from pydantic import BaseModel, ValidationError
 
 from backend.api.deps import ClientDep, RigDep, StudioDep, TokenDep
 from backend.api.routes.rig import ERRORS
+from backend.api.schemas.requests import request_model
 from backend.api.schemas.rig import ProgramOut
 
 router = APIRouter(prefix="/rig/programs", tags=["programs"])
+
+
+def _body_model(params: type) -> type[BaseModel]:
+    """The pydantic model validating a program's body: its own, or one derived from a
+    request dataclass."""
+    return params if issubclass(params, BaseModel) else request_model(params)
 
 
 class ProgramInfo(BaseModel):
@@ -31,7 +41,7 @@ def list_programs(studio: StudioDep) -> Any:
     """The programs this studio offers, with the JSON schema of their parameters."""
     out = []
     for name, spec in sorted(studio.programs.items()):
-        schema = spec.params.model_json_schema() if spec.params is not None else None  # type: ignore[attr-defined]
+        schema = _body_model(spec.params).model_json_schema() if spec.params is not None else None
         out.append({"name": name, "help": spec.help, "params": schema})
     return out
 
@@ -56,8 +66,9 @@ def start_program(
         kwargs: dict[str, Any] = {}
     else:
         try:
-            kwargs = dict(spec.params.model_validate(params))  # type: ignore[attr-defined]
+            body = _body_model(spec.params).model_validate(params)
         except ValidationError as exc:
             raise HTTPException(422, f"program {name!r} parameters: {exc}") from None
+        kwargs = {"request": body.to_request()} if hasattr(body, "to_request") else dict(body)
     handle = rig.run_program(spec.fn, token=token, caller=client, name=name, **kwargs)
     return handle.to_dict()
