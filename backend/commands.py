@@ -39,6 +39,13 @@ COMMANDS = [
         twin=True,
     ),
     Command(
+        name="variants",
+        config="backend.workflows.cli:VariantsConfig",
+        run="backend.workflows.cli:run_variants",
+        help="re-replay the raw demos behind a dataset as a variant (no_fm, fm, tactile_only, visual_only)",
+        twin=True,
+    ),
+    Command(
         name="experiment replay-fm",
         config="backend.workflows.experiment:ReplayFmConfig",
         run="backend.workflows.experiment:run",

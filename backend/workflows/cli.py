@@ -1,4 +1,5 @@
-"""Headless command-line workflows on the twin: collect, calibrate, replay (DESIGN.md §6).
+"""Headless command-line workflows on the twin: collect, calibrate, replay, variants
+(DESIGN.md §6).
 
 A thin shell: each command's config is the workflow's request
 (:mod:`backend.workflows.requests`) plus ``--data`` and ``--json``; the work is done by
@@ -19,6 +20,7 @@ from backend.workflows.requests import (
     CalibrateRequest,
     CollectRequest,
     ReplayDatasetRequest,
+    VariantsRequest,
     request_of,
 )
 from sim.configs import ConfigError
@@ -145,6 +147,39 @@ def run_replay(cfg: ReplayConfig) -> int:
                     "twin_failures": failed,
                     "episodes": [r.episode_id for r in results],
                 }
+            )
+        )
+    return 0 if done.episodes else 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class VariantsConfig(VariantsRequest):
+    data: Path | None = field(default=None, metadata=DATA)
+    json: bool = field(default=False, metadata=JSON)
+
+
+def run_variants(cfg: VariantsConfig) -> int:
+    from backend import store as st
+    from backend.workflows.service import variants
+
+    request = request_of(VariantsRequest, cfg)
+
+    def report(k: int, total: int, succeeded: int) -> None:
+        log.info("replayed %d/%d (%d succeeded)", k, total, succeeded)
+
+    with open_store(cfg.data) as store:
+        try:
+            done = variants(store, request, on_replay=report)
+        except st.NoActiveCalibration as exc:
+            raise ConfigError(str(exc)) from None
+    print(
+        f"{len(done.episodes)}/{done.replays} {request.variant} replays succeeded"
+        + (f"; dataset {done.dataset!r}" if done.dataset else "")
+    )
+    if cfg.json:
+        print(
+            json.dumps(
+                {"dataset": done.dataset, "episodes": done.episodes, "replays": done.replays}
             )
         )
     return 0 if done.episodes else 1

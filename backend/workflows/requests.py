@@ -268,7 +268,9 @@ class VariantsRequest:
     )
     force_matching: bool = field(
         default=True,
-        metadata=_help("tactile_only / visual_only: force match if a calibration is active"),
+        metadata=_help(
+            "tactile_only / visual_only: force match if a calibration is active", flag="fm"
+        ),
     )
 
     def __post_init__(self) -> None:

@@ -10,7 +10,7 @@ input into a request (:mod:`backend.workflows.requests`) and show the result.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -22,6 +22,7 @@ from backend.workflows.requests import (
     CollectRequest,
     ReplayDatasetRequest,
     ScriptedDemoRequest,
+    VariantsRequest,
 )
 from sim.configs import ConfigError
 
@@ -254,6 +255,91 @@ def replay(store: st.Store, request: ReplayDatasetRequest) -> Replayed:
         )
         done.dataset = ds.name
     return done
+
+
+# ---------------------------------------------------------------- variants
+def raw_ids_of(store: st.Store, dataset: str) -> list[int]:
+    """The raw demos behind a dataset (its raw episodes, and the parents of its replays)."""
+    ids = st.resolve_dataset(store, name=dataset)
+    out: list[int] = []
+    for i in ids:
+        ep = st.get_episode(store, episode_id=i)
+        rid = i if ep.kind == "raw" else ep.parent_id
+        if rid is not None and rid not in out:
+            out.append(rid)
+    return out
+
+
+@dataclass
+class Variants:
+    """What :func:`variants` did: the successful replays, the new dataset (None when none
+    succeeded or it was cancelled), the raw demos there were and how many were replayed."""
+
+    episodes: list[int]
+    dataset: str | None
+    replays: int
+    replayed: int
+    cancelled: bool = False
+
+
+def variants(
+    store: st.Store,
+    request: VariantsRequest,
+    *,
+    on_replay: Callable[[int, int, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> Variants:
+    """Re-replay every raw demo behind ``request.dataset`` as ``request.variant`` on a
+    headless twin; the successful replays become dataset ``request.out_name``.
+
+    on_replay(done, total, succeeded) after each replay; should_stop() before each (True:
+    stop, store no dataset, return with ``cancelled``). ConfigError for an unknown dataset
+    or one without raw demos.
+    """
+    from backend.workflows.headless import HeadlessRig
+
+    try:
+        raw_ids = raw_ids_of(store, request.dataset)
+    except st.NotFound as exc:
+        raise ConfigError(str(exc)) from None
+    if not raw_ids:
+        raise ConfigError(f"dataset {request.dataset!r} has no usable raw demos")
+    variant = request.variant
+    fm = variant == "fm" or (
+        variant in ("tactile_only", "visual_only")
+        and request.force_matching
+        and st.active_calibration(store) is not None  # optional here: no refusal
+    )
+    done: list[int] = []
+    rig = HeadlessRig(store=store)
+    try:
+        for k, rid in enumerate(raw_ids):
+            if should_stop is not None and should_stop():
+                return Variants(done, None, len(raw_ids), k, cancelled=True)
+            if variant in ("no_fm", "fm"):
+                try:
+                    copied_switch(store, rid)
+                    labels = "copy"
+                except ConfigError:
+                    labels = "first_contact"
+            else:
+                labels = "tactile" if variant == "tactile_only" else "visual"
+            ((_, res),) = replay_dataset(rig, store, [rid], fm=fm, labels=labels)
+            if res.outcome == "success":
+                done.append(res.episode_id)
+            if on_replay is not None:
+                on_replay(k + 1, len(raw_ids), len(done))
+    finally:
+        rig.close()
+    name = None
+    if done:
+        name = st.create_dataset(
+            store,
+            name=request.out_name,
+            episode_ids=done,
+            description=f"{variant} variant of {request.dataset}",
+        ).name
+    return Variants(done, name, len(raw_ids), len(raw_ids))
 
 
 # ---------------------------------------------------------------- force errors

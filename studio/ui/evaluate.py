@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from backend import store as st
+from models.request import MAX_EPISODES, EvalRequest
 from sim.tasks import TASKS
 from studio.ui import forms
 from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
@@ -20,7 +21,6 @@ if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
     from studio.ui.session import Session
 
-MAX_EPISODES = 1000  # rollouts per evaluation job
 KIND = "evaluate"
 NO_MODELS = "(no trained models yet)"
 
@@ -67,9 +67,12 @@ class EvaluatePanel:
         models = model_options(session.store)
         self.model = gui.add_dropdown("Model", models, initial_value=models[0])
         self.refresh = gui.add_button("Refresh models")
-        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=next(iter(TASKS)))
-        self.episodes = forms.integer_field(gui, "Episodes", 10, 1, MAX_EPISODES)
-        self.seed = forms.integer_field(gui, "First test seed", 1000, 0, forms.MAX_SEED)
+        d = EvalRequest.__dataclass_fields__  # the one set of defaults (CLI, jobs, here)
+        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=d["task"].default)
+        self.episodes = forms.integer_field(gui, "Episodes", d["episodes"].default, 1, MAX_EPISODES)
+        self.seed = forms.integer_field(
+            gui, "First test seed", d["test_seed"].default, 0, forms.MAX_SEED
+        )
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch evaluation", color="green")
         self.available = gui.add_markdown("")

@@ -29,7 +29,7 @@ WORKFLOWS: dict[str, tuple[str | None, Any, dict[str, str]]] = {
     "calibrate": ("calibrate", PROGRAMS["calibrate"].params, {}),
     "collect": ("collect", PROGRAMS["scripted-demo"].params, {}),
     "replay": ("replay", PROGRAMS["replay"].params, {}),
-    "variants": (None, VariantsRequest, {}),
+    "variants": ("variants", VariantsRequest, {}),
     "train": ("train", TrainRequest, {"seeds": "seed"}),
     "evaluate": ("eval", EvalRequest, {}),
     "experiment": ("experiment replay-fm", None, {}),
