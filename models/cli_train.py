@@ -18,7 +18,7 @@ from pathlib import Path
 
 from backend import store as st
 from backend.datadir import default_data_dir
-from backend.workflows.requests import MAX_SEED, Problems, request_of
+from backend.workflows.requests import MAX_SEED, Problems, default_of, request_of
 from models.errors import ModelsError, TrainingCancelled
 from models.request import RequestError, TrainRequest
 from models.run_training import train_from_store
@@ -35,7 +35,7 @@ class TrainConfig(TrainRequest):
 
     seed: int = field(default=0, init=False, metadata={"cli": False})
     seeds: tuple[int, ...] = field(
-        default=(TrainRequest.__dataclass_fields__["seed"].default,),
+        default=(default_of(TrainRequest, "seed"),),
         metadata={"help": "one run per seed"},
     )
     data: Path | None = field(default=None, metadata={"help": "data folder"})

@@ -346,6 +346,17 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
     return name, [p.check(v) for v in parsed]
 
 
+def default_of(cls: type, name: str) -> Any:
+    """The default of field ``name`` of request ``cls`` (for a surface that shows it, e.g.
+    a UI form's initial value); KeyError for a field without one."""
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    raise KeyError(f"{cls.__name__}.{name} has no default")
+
+
 def request_of(cls: type[R], config: Any) -> R:
     """The request ``cls`` made of the same-named fields of ``config`` (a CLI config
     that extends the request with its own options, e.g. ``data`` and ``json``)."""

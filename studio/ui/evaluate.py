@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from backend import store as st
+from backend.workflows.requests import default_of
 from models.request import MAX_EPISODES, EvalRequest
 from sim.tasks import TASKS
 from studio.ui import forms
@@ -67,12 +68,13 @@ class EvaluatePanel:
         models = model_options(session.store)
         self.model = gui.add_dropdown("Model", models, initial_value=models[0])
         self.refresh = gui.add_button("Refresh models")
-        d = EvalRequest.__dataclass_fields__  # the one set of defaults (CLI, jobs, here)
-        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=d["task"].default)
-        self.episodes = forms.integer_field(gui, "Episodes", d["episodes"].default, 1, MAX_EPISODES)
-        self.seed = forms.integer_field(
-            gui, "First test seed", d["test_seed"].default, 0, forms.MAX_SEED
+        # the one set of defaults (CLI, jobs, here)
+        task, episodes, seed = (
+            default_of(EvalRequest, n) for n in ("task", "episodes", "test_seed")
         )
+        self.task = gui.add_dropdown("Task", tuple(TASKS), initial_value=task)
+        self.episodes = forms.integer_field(gui, "Episodes", episodes, 1, MAX_EPISODES)
+        self.seed = forms.integer_field(gui, "First test seed", seed, 0, forms.MAX_SEED)
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch evaluation", color="green")
         self.available = gui.add_markdown("")

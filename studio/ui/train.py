@@ -15,6 +15,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from backend import store as st
+from backend.workflows.requests import default_of
+from models.observations import OBSERVATION_SETS
+from models.profiles import PROFILES
+from models.request import MAX_STEPS, TrainRequest
 from studio.ui import forms
 from studio.ui.jobs_view import JobWatcher, launcher_for, not_available
 
@@ -23,17 +27,11 @@ if TYPE_CHECKING:
     from studio.ui.session import Session
 
 KIND = "train"
-MAX_STEPS = 1_000_000  # optimiser steps (the paper profile takes 20k)
 NO_DATASETS = "(no datasets yet)"
 
 
 def _choices() -> tuple[tuple[str, ...], tuple[str, ...]]:
     """Observation sets and training profiles the models package offers (no torch import)."""
-    try:
-        from models.observations import OBSERVATION_SETS
-        from models.profiles import PROFILES
-    except ImportError:
-        return ("all",), ("cpu-small",)
     return tuple(OBSERVATION_SETS), tuple(PROFILES)
 
 
@@ -49,10 +47,13 @@ class TrainPanel:
         datasets = dataset_options(session.store)
         self.dataset = gui.add_dropdown("Dataset", datasets, initial_value=datasets[0])
         self.refresh = gui.add_button("Refresh datasets")
-        self.observations = gui.add_dropdown("Observations", obs_sets, initial_value=obs_sets[0])
-        default_profile = "cpu-small" if "cpu-small" in profiles else profiles[0]
-        self.profile = gui.add_dropdown("Profile", profiles, initial_value=default_profile)
-        self.seeds = gui.add_text("Seeds", "0", hint="one or more, e.g. 0 or 0,1,2")
+        # the one set of defaults (CLI, jobs, here)
+        (observations,) = default_of(TrainRequest, "observations")
+        self.observations = gui.add_dropdown("Observations", obs_sets, initial_value=observations)
+        profile = default_of(TrainRequest, "profile")
+        self.profile = gui.add_dropdown("Profile", profiles, initial_value=profile)
+        seed = default_of(TrainRequest, "seed")
+        self.seeds = gui.add_text("Seeds", str(seed), hint="one or more, e.g. 0 or 0,1,2")
         self.steps = forms.integer_field(gui, "Steps (0 = profile)", 0, 0, MAX_STEPS)
         self.error = forms.InlineError(gui)
         self.launch = gui.add_button("Launch training", color="green")

@@ -17,7 +17,7 @@ import pytest
 
 from backend.api.schemas.requests import request_model
 from backend.workflows.programs import PROGRAMS
-from backend.workflows.requests import VariantsRequest
+from backend.workflows.requests import CalibrateRequest, VariantsRequest
 from models.request import EvalRequest, TrainRequest
 from studio.cli import _resolve, all_commands
 from studio.cli_options import add_config_arguments
@@ -104,4 +104,5 @@ def test_cli_and_http_defaults_of_a_workflow_are_equal(workflow):
 def test_calibration_is_accepted_by_default_on_every_surface():
     cli, _ = cli_defaults("calibrate")
     assert cli["accept"] is True
-    assert http_defaults(PROGRAMS["calibrate"].params)["accept"] is True
+    assert http_defaults(CalibrateRequest)["accept"] is True
+    assert PROGRAMS["calibrate"].params is CalibrateRequest

@@ -24,7 +24,7 @@ from backend.api.schemas.rig import ProgramOut
 router = APIRouter(prefix="/rig/programs", tags=["programs"])
 
 
-def _body_model(params: type) -> type[BaseModel]:
+def _body_model(params: Any) -> type[BaseModel]:
     """The pydantic model validating a program's body: its own, or one derived from a
     request dataclass."""
     return params if issubclass(params, BaseModel) else request_model(params)

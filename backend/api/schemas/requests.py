@@ -67,7 +67,7 @@ def http_fields(cls: type) -> list[dataclasses.Field]:
 
 
 @functools.cache
-def request_model(cls: type) -> type[RequestModel]:
+def request_model(cls: Any) -> type[RequestModel]:
     """The strict pydantic body of request dataclass ``cls`` (cached per class)."""
     hints = typing.get_type_hints(cls)
     fields: dict[str, Any] = {}
@@ -82,7 +82,7 @@ def request_model(cls: type) -> type[RequestModel]:
             _json_type(hints[f.name]),
             Field(default, description=f.metadata.get("help")),
         )
-    model = create_model(  # type: ignore[call-overload]
+    model = create_model(
         cls.__name__ + "Body",
         __base__=RequestModel,
         __doc__=cls.__doc__,
