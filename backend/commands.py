@@ -53,14 +53,14 @@ COMMANDS = [
     ),
     Command(
         name="bench idle",
-        config="backend.rig.idlebench:BenchIdleConfig",
-        run="backend.rig.idlebench:run",
+        config="backend.idle_bench:BenchIdleConfig",
+        run="backend.idle_bench:run",
         help="CPU share of an idle studio (nobody watching, nothing recording)",
     ),
     Command(
         name="bench rig",
-        config="backend.rig.bench:BenchRigConfig",
-        run="backend.rig.bench:run",
+        config="backend.rig_bench:BenchRigConfig",
+        run="backend.rig_bench:run",
         help="time the live rig through the server: stream rate, per-tick cost, command latency",
     ),
 ]

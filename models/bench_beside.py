@@ -32,8 +32,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from backend.idle_bench import running_studio
 from backend.jobs.resources import job_environment, job_threads
-from backend.rig.idlebench import running_studio
 from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)

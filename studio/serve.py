@@ -9,13 +9,13 @@ aborted, the arm holds).
 Hooks for the other parts of the studio, both lists of ``"module:attribute"`` loaded at
 start-up; a module that does not exist yet is skipped with a log line:
 
-- :data:`SERVICES`: ``factory(studio: backend.server.Studio, config: ServeConfig) ->
+- :data:`SERVICES`: ``factory(studio: backend.assembly.Studio, config: ServeConfig) ->
   Service`` (an object with ``start()`` and ``stop()``; ``start`` must not block: run
   your server in your own thread). The viser UI goes here; it listens on
   ``config.host:config.ui_port`` and drives the rig in-process (``studio.rig``).
-- :data:`JOB_LAUNCHERS`: a ``dict[str, backend.server.JobLauncher]`` (job kind ->
+- :data:`JOB_LAUNCHERS`: a ``dict[str, backend.assembly.JobLauncher]`` (job kind ->
   ``launch(store, config) -> Job``) offered by ``POST /jobs``.
-- :data:`PROGRAMS`: a ``dict[str, backend.server.ProgramSpec]`` (name -> rig program and
+- :data:`PROGRAMS`: a ``dict[str, backend.assembly.ProgramSpec]`` (name -> rig program and
   its parameter model) offered by ``POST /rig/programs/{name}``.
 """
 
@@ -26,9 +26,12 @@ import logging
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from sim.configs import ConfigError
+
+if TYPE_CHECKING:  # at run time imported where used, like the other backend imports here
+    from backend.assembly import JobLauncher, ProgramSpec, Studio
 
 log = logging.getLogger(__name__)
 
@@ -113,15 +116,16 @@ def _load(spec: str) -> Any | None:
     return getattr(module, attr)
 
 
-def build_studio(config: ServeConfig) -> Any:
+def build_studio(config: ServeConfig) -> Studio:
+    """The studio ``config`` describes, not started (its job launchers and programs loaded)."""
+    from backend.assembly import Studio, StudioSettings
     from backend.datadir import default_data_dir
     from backend.rig.rig import RigConfig
-    from backend.server import Studio, StudioSettings
 
-    launchers: dict[str, Any] = {}
+    launchers: dict[str, JobLauncher] = {}
     for spec in JOB_LAUNCHERS:
         launchers.update(_load(spec) or {})
-    programs: dict[str, Any] = {}
+    programs: dict[str, ProgramSpec] = {}
     for spec in PROGRAMS:
         programs.update(_load(spec) or {})
     options: dict[str, Any] = {"render": config.images} if config.robot == "twin" else {}

@@ -1,5 +1,5 @@
 """The HTTP API (FastAPI): :func:`backend.api.app.create_app` builds it from a
-:class:`backend.server.Studio` and :class:`backend.api.settings.ApiSettings`.
+:class:`backend.assembly.Studio` and :class:`backend.api.settings.ApiSettings`.
 
 One router per resource under :mod:`backend.api.routes`; request and response schemas
 under :mod:`backend.api.schemas`; dependencies as ``Annotated`` aliases in

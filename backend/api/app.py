@@ -20,7 +20,7 @@ from backend.api.routes import (
     stream,
 )
 from backend.api.settings import ApiSettings
-from backend.server import Studio
+from backend.assembly import Studio
 
 ROUTERS = (
     meta.router,
@@ -38,7 +38,7 @@ ROUTERS = (
 
 
 def create_app(studio: Studio, settings: ApiSettings | None = None) -> FastAPI:
-    """The HTTP API over a started :class:`~backend.server.Studio` (OpenAPI at /docs)."""
+    """The HTTP API over a started :class:`~backend.assembly.Studio` (OpenAPI at /docs)."""
     settings = settings or ApiSettings()
     app = FastAPI(
         title="STS Studio",

@@ -67,7 +67,7 @@ refused; ``freedrive``, ``hand_target`` and ``sts_mode`` from the lease holder g
 
 Over HTTP a program is offered by registering it with the studio:
 ``Studio(programs={"teach": ProgramSpec(teach_program, TeachParams, "teach a raw demo")})``
-(:class:`backend.server.ProgramSpec`; ``sts-studio serve`` loads the dict
+(:class:`backend.assembly.ProgramSpec`; ``sts-studio serve`` loads the dict
 ``backend.workflows.programs:PROGRAMS`` if that module exists); ``POST
 /rig/programs/{name}`` validates the JSON body with the pydantic ``TeachParams`` and
 calls ``rig.run_program(fn, token=<X-Lease-Token>, name=name, **params)``.

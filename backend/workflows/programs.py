@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from backend.server import ProgramSpec
+from backend.assembly import ProgramSpec
 from backend.workflows.calibrate import CalibrationRunConfig, calibration_program, store_calibration
 from backend.workflows.calibration import Calibration
 from backend.workflows.replay import LabelSource, RawDemo, replay_program, switch_step_for

@@ -60,7 +60,7 @@ def _browsers_available() -> bool:
 def measure(config: BenchUiConfig) -> dict[str, object]:
     from contextlib import ExitStack
 
-    from backend.server import Studio, StudioSettings
+    from backend.assembly import Studio, StudioSettings
     from backend.workflows.teach import scripted_teach_program
     from studio.ui.service import UiService
 

@@ -12,8 +12,9 @@ from typing import Any
 import httpx
 
 from backend.api.settings import ApiSettings
+from backend.assembly import Studio, StudioSettings
 from backend.rig.rig import RigConfig
-from backend.server import ServerThread, Studio, StudioSettings
+from backend.server import ServerThread
 from tests.fakes.fake_panda import FakePanda
 
 

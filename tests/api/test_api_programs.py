@@ -9,7 +9,7 @@ import pytest
 from api_helpers import Served, served
 from pydantic import BaseModel, ConfigDict, Field
 
-from backend.server import ProgramSpec
+from backend.assembly import ProgramSpec
 
 H = {"X-Client-Id": "op"}
 

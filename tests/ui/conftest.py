@@ -66,8 +66,8 @@ def _free_port() -> int:
 def ui_studio(tmp_path_factory):
     """(studio, ui service) started once for the browser tests."""
     os.environ.setdefault("MUJOCO_GL", "egl")
+    from backend.assembly import Studio, StudioSettings
     from backend.rig.rig import RigConfig
-    from backend.server import Studio, StudioSettings
     from studio.ui.service import UiService
 
     settings = StudioSettings(

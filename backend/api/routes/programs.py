@@ -1,6 +1,6 @@
 """Rig programs offered by the studio (teach, replay, calibrate, ...), started over HTTP.
 
-The studio's ``programs`` registry (:class:`backend.server.ProgramSpec` by name) decides
+The studio's ``programs`` registry (:class:`backend.assembly.ProgramSpec` by name) decides
 what is offered; ``POST /rig/programs/{name}`` validates the body with the program's
 parameter model and starts it under the caller's lease. Progress and the result are at
 ``GET /rig/program`` and in the stream; ``POST /rig/program/cancel`` stops it.

@@ -6,6 +6,10 @@ CPU time (user + system, all its threads, from ``/proc/<pid>/stat``) over ``--se
 ``cpu_percent_of_a_core`` is that CPU time over the wall time. Nobody watches (no browser,
 no stream) and nothing records, so the rig steps the twin at 10 Hz without rendering its
 cameras. Target (issue 16): under 5 % of a core.
+
+It lives beside :mod:`backend.server` rather than in :mod:`backend.rig`: it measures a
+whole ``sts-studio serve`` process (a subprocess of :mod:`studio.cli`; nothing of
+:mod:`studio` is imported), not the rig alone.
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
 """``sts-studio bench rig``: the live rig's figures through the real server.
 
+It lives beside :mod:`backend.server` rather than in :mod:`backend.rig`: it assembles a
+whole studio and its HTTP API, which the rig package must not import.
+
 Starts a studio (the twin, rendering, real time at 10 Hz) and its HTTP API on a free
 loopback port, takes the lease, records an episode while a WebSocket client reads the
 stream, and reports: stream_hz (snapshots per second a client receives, with JPEG
@@ -43,7 +46,8 @@ def measure(config: BenchRigConfig) -> dict[str, object]:
     from websockets.sync.client import connect
 
     from backend.api.settings import ApiSettings
-    from backend.server import ServerThread, Studio, StudioSettings
+    from backend.assembly import Studio, StudioSettings
+    from backend.server import ServerThread
 
     scratch = Path(tempfile.mkdtemp(prefix="bench-rig-", dir=config.data))
     h = {"X-Client-Id": "bench"}
