@@ -90,7 +90,8 @@ class ServeConfig:
 
 def _rig_file(robot: str, path: Path | None) -> Any:
     """The validated rig file for a real robot (None on the twin); ConfigError otherwise."""
-    from backend.rig.rigfile import RigFileError, load_rigfile
+    from backend.rig.errors import RigFileError
+    from backend.rig.rigfile import load_rigfile
 
     if path is None:
         if robot == "panda":
@@ -144,7 +145,7 @@ def build_studio(config: ServeConfig) -> Studio:
 
 def run(config: ServeConfig) -> int:
     from backend import store as st
-    from backend.rig.robot import RobotError
+    from backend.rig.errors import RobotError
     from backend.server import serve
 
     studio = build_studio(config)

@@ -12,8 +12,9 @@ from fastapi import Depends, Header, Request
 from backend import store as st
 from backend.api.errors import BadRequest
 from backend.assembly import Studio
+from backend.rig.errors import RigNotRunning
 from backend.rig.lease import check_client_id
-from backend.rig.rig import Rig, RigNotRunning
+from backend.rig.rig import Rig
 
 
 def get_studio(request: Request) -> Studio:

@@ -1,4 +1,9 @@
-"""Domain errors -> HTTP status codes, by exception class (a registry, not if/elif).
+"""Domain errors -> HTTP status codes: one table by exception class, not if/elif.
+
+:data:`STATUS` maps a class to its status; an error is answered with the status of
+the nearest class in its MRO that the table names, so a subclass without a row falls
+back to its base's (any :class:`~backend.rig.errors.RigError` to 409, any
+:class:`~backend.sts.errors.StsError` to 422). Errors no row covers stay 500 (a bug).
 
 Bodies are ``{"detail": "<message>", "error": "<ClassName>"}`` (plus ``holder`` for
 lease refusals); the message says what was wrong and what would be valid. Request
@@ -16,12 +21,15 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from backend import store as st
-from backend.rig.core import ProgramBusy, RigFaulted
-from backend.rig.lease import LeaseError, LeaseHeld, LeaseRequired
-from backend.rig.recorder import RecordingError
-from backend.rig.rig import RigNotRunning, RigTimeout
-from backend.rig.robot import NotSupportedError, RobotError
-from backend.rig.safety import SafetyError
+from backend.rig.errors import (
+    LeaseError,
+    LeaseHeld,
+    LeaseRequired,
+    RigError,
+    RigNotRunning,
+    RigTimeout,
+    SafetyError,
+)
 from backend.sts.errors import StsError
 from sim.errors import ActionError, IKError, UnknownTaskError
 
@@ -41,32 +49,38 @@ STATUS: dict[type[Exception], int] = {
     ActionError: 422,
     UnknownTaskError: 422,
     IKError: 422,
-    SafetyError: 422,
     StsError: 422,
     BadRequest: 422,
     OverflowError: 422,  # a number too large for the database (a last line of defence)
+    # the rig (backend.rig.errors): a refusal in the rig's current state is a conflict
+    # (RigFaulted, ProgramBusy, RecordingError, RobotError, ...); the rows below differ
+    RigError: 409,
+    SafetyError: 422,  # the command itself is out of bounds
     LeaseHeld: 423,
     LeaseRequired: 409,
-    RigFaulted: 409,
-    ProgramBusy: 409,
-    RecordingError: 409,
-    NotSupportedError: 409,
-    RobotError: 409,
     RigNotRunning: 503,
     RigTimeout: 503,
 }
 
 
-def _handler(status: int):
-    async def handle(request: Request, exc: Exception) -> JSONResponse:
-        body: dict[str, object] = {"detail": str(exc), "error": type(exc).__name__}
-        if isinstance(exc, LeaseError):
-            body["holder"] = exc.holder
-        if status >= 500:
-            log.warning("%s %s -> %d: %s", request.method, request.url.path, status, exc)
-        return JSONResponse(body, status_code=status)
+def status_for(exc_class: type[BaseException]) -> int | None:
+    """The status of the nearest class in ``exc_class``'s MRO that :data:`STATUS` names
+    (None: no row covers it)."""
+    for cls in exc_class.__mro__:
+        status = STATUS.get(cls)
+        if status is not None:
+            return status
+    return None
 
-    return handle
+
+async def _domain_error(request: Request, exc: Exception) -> JSONResponse:
+    status = status_for(type(exc)) or 500
+    body: dict[str, object] = {"detail": str(exc), "error": type(exc).__name__}
+    if isinstance(exc, LeaseError):
+        body["holder"] = exc.holder
+    if status >= 500:
+        log.warning("%s %s -> %d: %s", request.method, request.url.path, status, exc)
+    return JSONResponse(body, status_code=status)
 
 
 def _plain(value: Any) -> Any:
@@ -90,6 +104,6 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
 
 
 def install_error_handlers(app: FastAPI) -> None:
-    for exc_class, status in STATUS.items():
-        app.add_exception_handler(exc_class, _handler(status))
+    for exc_class in STATUS:  # one handler; it looks the status up by the MRO
+        app.add_exception_handler(exc_class, _domain_error)
     app.add_exception_handler(RequestValidationError, _validation_error)  # type: ignore[arg-type]

@@ -18,6 +18,14 @@ Pieces (one idea per module):
   :mod:`~backend.rig.tactile`: F~ and contact from the STS image.
 - :mod:`~backend.rig.programs`: workflows run inside the rig thread;
   :mod:`~backend.rig.recorder`: one store step per control period.
+- :mod:`~backend.rig.errors`: every error the rig raises on purpose, under one base
+  (:class:`~backend.rig.errors.RigError`).
+
+Imports point one way: :mod:`~backend.rig.rig` imports the core and the command table;
+the command table and the programs see the core through narrow protocols
+(:class:`~backend.rig.commands.CommandCore`, :class:`~backend.rig.programs.ProgramCore`)
+and never import it. The package imports :mod:`backend.store`, :mod:`backend.sts` and
+:mod:`sim`; nothing above it (the API, the server, the workflows) is imported here.
 
 Using it::
 
@@ -34,8 +42,8 @@ wrappers ``reset``, ``move_to_joints``, ``set_freedrive``, ``apply_action``,
 ``set_desired_pose``, ``set_hand_target``, ``set_sts_mode``, ``recover``,
 ``start_recording``, ``stop_recording``, ``abort_recording``) are queued and run in the
 rig thread between control periods; the caller gets the result or the raised error
-(SafetyError, LeaseHeld/LeaseRequired, RigFaulted, ProgramBusy, RecordingError, the
-twin's ActionError/UnknownTaskError, RigTimeout).
+(the rig's SafetyError, LeaseHeld/LeaseRequired, RigFaulted, ProgramBusy, RecordingError,
+RigTimeout; the twin's ActionError/UnknownTaskError).
 
 Program hook (for teach / replay / calibrate / evaluate)::
 

@@ -30,13 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from backend.rig.errors import CameraError
 from backend.rig.rigfile import CameraSpec
 
 log = logging.getLogger(__name__)
-
-
-class CameraError(RuntimeError):
-    """A camera could not be opened (the message names it and its source)."""
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from backend.rig.cameras import Camera, CameraError
-from backend.rig.led import LedError, make_led_switch
-from backend.rig.rigfile import RigFile, RigFileError, load_rigfile
+from backend.rig.cameras import Camera
+from backend.rig.errors import CameraError, LedError, RigFileError
+from backend.rig.led import make_led_switch
+from backend.rig.rigfile import RigFile, load_rigfile
 
 
 @dataclass
@@ -39,8 +40,8 @@ class PartReport:
 
 
 def check_robot(rig: RigFile) -> PartReport:
+    from backend.rig.errors import RobotError
     from backend.rig.panda import import_driver
-    from backend.rig.robot import RobotError
 
     ip = rig.robot.ip
     try:

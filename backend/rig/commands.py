@@ -11,14 +11,42 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from backend import store as st
+from backend.rig.errors import RecordingError
+from backend.rig.programs import ProgramCore, ProgramFn, ProgramHandle
 
-if TYPE_CHECKING:
-    from backend.rig.rig import RigCore
+
+class CommandCore(ProgramCore, Protocol):
+    """What the commands read and drive of the rig thread's state: a program's view
+    (:class:`~backend.rig.programs.ProgramCore`) plus recovery, the recording guard and
+    starting a program. :class:`backend.rig.core.RigCore` is one; this module does not
+    import it, so that the rig can dispatch to these rows without a loop."""
+
+    @property
+    def seed(self) -> int | None:
+        """The last reset's seed (None before one, or after a move to joints)."""
+        ...
+
+    def recover(self) -> bool:
+        """Clear the fault; False when there was none."""
+        ...
+
+    def refuse_while_recording(self, what: str) -> None:
+        """RecordingError naming ``what`` while an episode is recording."""
+        ...
+
+    def start_program(
+        self,
+        *,
+        handle: ProgramHandle,
+        fn: ProgramFn,
+        args: tuple[Any, ...],
+        kwargs: dict[str, Any],
+    ) -> ProgramHandle: ...
 
 
 @dataclass(frozen=True)
@@ -36,12 +64,12 @@ def _task(task: str | None) -> str | None:
     return None if task is None else get_task(task).name
 
 
-def _pose(core: RigCore) -> dict[str, list[float]]:
+def _pose(core: CommandCore) -> dict[str, list[float]]:
     s = core.robot.state()
     return {"desired_pos": s.desired_pos.tolist(), "desired_quat": s.desired_quat.tolist()}
 
 
-def reset(core: RigCore, client: str | None, *, task: str, seed: int = 0) -> dict[str, Any]:
+def reset(core: CommandCore, client: str | None, *, task: str, seed: int = 0) -> dict[str, Any]:
     core.refuse_while_recording("reset the scene")
     _task(task)
     core.robot.reset_task(task, seed)
@@ -49,43 +77,45 @@ def reset(core: RigCore, client: str | None, *, task: str, seed: int = 0) -> dic
 
 
 def move_to_joints(
-    core: RigCore, client: str | None, *, q: Any, task: str | None = None
+    core: CommandCore, client: str | None, *, q: Any, task: str | None = None
 ) -> dict[str, Any]:
     core.refuse_while_recording("move to joints")
     core.robot.move_to_joints(q, task=_task(task))
     return _pose(core)
 
 
-def freedrive(core: RigCore, client: str | None, *, on: bool) -> dict[str, Any]:
+def freedrive(core: CommandCore, client: str | None, *, on: bool) -> dict[str, Any]:
     core.robot.set_freedrive(on)
     return {"freedrive": bool(on), **_pose(core)}
 
 
-def action(core: RigCore, client: str | None, *, delta: Any) -> dict[str, Any]:
+def action(core: CommandCore, client: str | None, *, delta: Any) -> dict[str, Any]:
     applied = core.robot.apply_action(delta, strict=True)
     return {"applied": np.asarray(applied).tolist(), **_pose(core)}
 
 
-def pose(core: RigCore, client: str | None, *, pos: Any, quat: Any) -> dict[str, Any]:
+def pose(core: CommandCore, client: str | None, *, pos: Any, quat: Any) -> dict[str, Any]:
     core.robot.set_desired_pose(pos, quat)
     return _pose(core)
 
 
-def hand_target(core: RigCore, client: str | None, *, pos: Any, quat: Any = None) -> dict[str, Any]:
+def hand_target(
+    core: CommandCore, client: str | None, *, pos: Any, quat: Any = None
+) -> dict[str, Any]:
     core.robot.set_hand_target(pos, quat)
     return {"hand_target": None if pos is None else list(pos)}
 
 
-def sts_mode(core: RigCore, client: str | None, *, mode: str) -> dict[str, Any]:
+def sts_mode(core: CommandCore, client: str | None, *, mode: str) -> dict[str, Any]:
     core.robot.set_sts_mode(mode)
     return {"sts_mode": mode}
 
 
-def recover(core: RigCore, client: str | None) -> dict[str, Any]:
+def recover(core: CommandCore, client: str | None) -> dict[str, Any]:
     return {"recovered": core.recover()}
 
 
-def start_recording(core: RigCore, client: str | None, **begin_kwargs: Any) -> Any:
+def start_recording(core: CommandCore, client: str | None, **begin_kwargs: Any) -> Any:
     if begin_kwargs.get("task") is None:
         if core.task is None:
             from sim.tasks import TASKS
@@ -101,23 +131,21 @@ def start_recording(core: RigCore, client: str | None, **begin_kwargs: Any) -> A
     return core.recorder.begin(owner=client or "unknown", state=core.robot.state(), **begin_kwargs)
 
 
-def stop_recording(core: RigCore, client: str | None, **finish_kwargs: Any) -> Any:
+def stop_recording(core: CommandCore, client: str | None, **finish_kwargs: Any) -> Any:
     return core.recorder.finish(**finish_kwargs)
 
 
-def abort_recording(core: RigCore, client: str | None, *, reason: str) -> Any:
+def abort_recording(core: CommandCore, client: str | None, *, reason: str) -> Any:
     if core.recorder.open is None:
-        from backend.rig.recorder import RecordingError
-
         raise RecordingError("no episode is recording; nothing to abort")
     return core.recorder.abort(reason)
 
 
-def robot_state(core: RigCore, client: str | None) -> Any:
+def robot_state(core: CommandCore, client: str | None) -> Any:
     return core.robot.state()
 
 
-def start_program(core: RigCore, client: str | None, **kwargs: Any) -> Any:
+def start_program(core: CommandCore, client: str | None, **kwargs: Any) -> Any:
     kwargs["handle"].client_id = client  # the holder's id, not what the caller said
     return core.start_program(**kwargs)
 

@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from backend import store as st
+from backend.rig.errors import ProgramBusy, RecordingError
 from backend.rig.guarded import GuardedRobot
 from backend.rig.lease import Lease
-from backend.rig.programs import ProgramContext, ProgramHandle
-from backend.rig.recorder import Recorder, RecordingError
+from backend.rig.programs import ProgramContext, ProgramFn, ProgramHandle
+from backend.rig.recorder import Recorder
 from backend.rig.robot import RobotBackend, RobotState
 from backend.rig.safety import SafetyLimits
 from backend.rig.snapshot import Snapshot, SnapshotHub
@@ -36,14 +37,6 @@ from backend.rig.tactile import TactileChannel
 log = logging.getLogger(__name__)
 
 StepHook = Callable[[Snapshot], None]
-
-
-class RigFaulted(RuntimeError):
-    """Motion was refused because the rig is faulted; recover explicitly first."""
-
-
-class ProgramBusy(RuntimeError):
-    """Another program owns the arm; cancel it first."""
 
 
 @dataclasses.dataclass
@@ -306,7 +299,12 @@ class RigCore:
 
     # ------------------------------------------------------------ programs
     def start_program(
-        self, *, handle: ProgramHandle, fn: Callable[..., Any], args: tuple, kwargs: dict
+        self,
+        *,
+        handle: ProgramHandle,
+        fn: ProgramFn,
+        args: tuple[Any, ...],
+        kwargs: dict[str, Any],
     ) -> ProgramHandle:
         if self.program is not None:
             raise ProgramBusy(f"program {self.program.handle.name!r} is running; cancel it first")

@@ -13,8 +13,9 @@ import contextlib
 
 import numpy as np
 
+from backend.rig.errors import SafetyError
 from backend.rig.robot import RobotBackend, RobotState
-from backend.rig.safety import SafetyError, SafetyLimits
+from backend.rig.safety import SafetyLimits
 from backend.rig.tactile import TactileChannel
 
 STS_MODES = ("visual", "tactile")

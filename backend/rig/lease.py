@@ -26,25 +26,11 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from backend.rig.errors import LeaseError, LeaseHeld, LeaseRequired
+
 log = logging.getLogger(__name__)
 
 _CLIENT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:@\-]{0,63}$")
-
-
-class LeaseError(RuntimeError):
-    """A lease operation or a motion command was refused; the message says who holds it."""
-
-    def __init__(self, message: str, holder: str | None) -> None:
-        super().__init__(message)
-        self.holder = holder
-
-
-class LeaseHeld(LeaseError):
-    """Another client holds the lease (HTTP 423)."""
-
-
-class LeaseRequired(LeaseError):
-    """The caller does not hold the lease and nobody else does either (HTTP 409)."""
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any
 
+from backend.rig.errors import LedError
 from backend.rig.rigfile import LedSpec
 
 log = logging.getLogger(__name__)
@@ -28,10 +29,6 @@ log = logging.getLogger(__name__)
 SERIAL_HINT = (
     "pyserial is not installed: .venv/bin/pip install pyserial (or use led.kind = 'manual')"
 )
-
-
-class LedError(RuntimeError):
-    """The LED switch could not be opened or did not answer."""
 
 
 class LedSwitch(ABC):

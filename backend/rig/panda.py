@@ -48,16 +48,10 @@ from typing import Any
 import numpy as np
 
 from backend.rig.cameras import CameraSet
-from backend.rig.led import LedError, LedSwitch, make_led_switch
+from backend.rig.errors import LedError, NotConnectedError, NotSupportedError, RobotError
+from backend.rig.led import LedSwitch, make_led_switch
 from backend.rig.rigfile import CALIBRATION, RigFile
-from backend.rig.robot import (
-    NotConnectedError,
-    NotSupportedError,
-    RobotBackend,
-    RobotError,
-    RobotState,
-    StsMode,
-)
+from backend.rig.robot import RobotBackend, RobotState, StsMode
 from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
 
 log = logging.getLogger(__name__)

@@ -23,9 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from backend.rig.cameras import CameraError, CameraSet
+from backend.rig.cameras import CameraSet
+from backend.rig.errors import CameraError, NotConnectedError, RobotError
 from backend.rig.rigfile import DESIGN_STIFFNESS, CameraSpec
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
+from backend.rig.robot import RobotBackend, RobotState, StsMode
 from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
 
 log = logging.getLogger(__name__)

@@ -20,13 +20,14 @@ from __future__ import annotations
 import itertools
 import threading
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from backend import store as st
-
-if TYPE_CHECKING:
-    from backend.rig.rig import RigCore
-    from backend.rig.snapshot import Snapshot
+from backend.rig.errors import ProgramCancelled
+from backend.rig.guarded import GuardedRobot
+from backend.rig.recorder import Recorder
+from backend.rig.snapshot import Snapshot, SnapshotHub, to_jsonable
+from backend.rig.tactile import TactileChannel
 
 ProgramFn = Callable[..., Any]
 FINAL = ("succeeded", "failed", "cancelled")
@@ -97,8 +98,6 @@ class ProgramHandle:
 
 def _json_result(value: Any) -> Any:
     """A program's result if it is plain JSON data (dicts, lists, numbers, text), else None."""
-    from backend.rig.snapshot import to_jsonable
-
     out = to_jsonable(value)
     ok = (dict, list, str, int, float, bool, type(None))
     return (
@@ -109,14 +108,45 @@ def _json_result(value: Any) -> Any:
     )
 
 
-class ProgramCancelled(RuntimeError):
-    """The program was cancelled before it finished."""
+class ProgramCore(Protocol):
+    """What a :class:`ProgramContext` reads and drives of the rig thread's state
+    (:class:`backend.rig.core.RigCore` is one; this module does not import it, so that
+    the core can build contexts without a loop). Rig thread only."""
+
+    @property
+    def robot(self) -> GuardedRobot: ...
+
+    @property
+    def hub(self) -> SnapshotHub: ...
+
+    @property
+    def recorder(self) -> Recorder: ...
+
+    @property
+    def tactile(self) -> TactileChannel: ...
+
+    @property
+    def store(self) -> st.Store | None: ...
+
+    @property
+    def period_s(self) -> float:
+        """The control period, s."""
+        ...
+
+    @property
+    def task(self) -> str | None:
+        """The scene's task (the last reset's; None before one)."""
+        ...
+
+    def set_pace(self, pace: float) -> None:
+        """Run the loop at ``pace`` times its speed until the program ends."""
+        ...
 
 
 class ProgramContext:
     """The rig as a running program sees it (rig thread only; see the module docstring)."""
 
-    def __init__(self, core: RigCore, handle: ProgramHandle) -> None:
+    def __init__(self, core: ProgramCore, handle: ProgramHandle) -> None:
         self._core = core
         self.handle = handle
         self.ticks = 0  # control periods since the program started
@@ -140,7 +170,7 @@ class ProgramContext:
 
     def set_pace(self, pace: float) -> None:
         """Slow this program's periods to ``pace`` x the rig's speed (twin only; reset
-        when the program ends). See :meth:`RigCore.set_pace`."""
+        when the program ends). See :meth:`backend.rig.core.RigCore.set_pace`."""
         self._core.set_pace(pace)
 
     @property

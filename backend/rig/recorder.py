@@ -19,14 +19,11 @@ from typing import Any
 import numpy as np
 
 from backend import store as st
+from backend.rig.errors import RecordingError
 from backend.rig.robot import RobotState
 from backend.rig.snapshot import Snapshot, to_jsonable
 
 log = logging.getLogger(__name__)
-
-
-class RecordingError(RuntimeError):
-    """Recording was asked for in the wrong state (none open, one already open, no store)."""
 
 
 @dataclass

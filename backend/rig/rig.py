@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from backend import store as st
-from backend.rig.commands import COMMANDS
-from backend.rig.core import RigCore, RigFaulted, StepHook
+from backend.rig.commands import COMMANDS, CommandCore
+from backend.rig.core import RigCore, StepHook
+from backend.rig.errors import ProgramBusy, RigFaulted, RigNotRunning, RigTimeout
 from backend.rig.lease import Lease
 from backend.rig.programs import ProgramHandle
 from backend.rig.robot import RobotBackend, RobotState
@@ -29,14 +30,6 @@ from backend.rig.tactile import TactileChannel
 from backend.sts.config import StsConfig
 
 log = logging.getLogger(__name__)
-
-
-class RigNotRunning(RuntimeError):
-    """The rig thread is not running (not started, stopped, or failed to connect)."""
-
-
-class RigTimeout(TimeoutError):
-    """The rig thread did not answer in time."""
 
 
 @dataclass(frozen=True)
@@ -232,13 +225,12 @@ class Rig:
                         "(POST /rig/recover) after making the scene safe"
                     )
             if spec.exclusive and core.program is not None:
-                from backend.rig.core import ProgramBusy
-
                 raise ProgramBusy(
                     f"program {core.program.handle.name!r} is running and owns the arm; "
                     "cancel it first"
                 )
-            result = spec.fn(core, client, **cmd.kwargs)
+            view: CommandCore = core  # the rows see the core through their protocol
+            result = spec.fn(view, client, **cmd.kwargs)
         except BaseException as exc:
             cmd.future.set_exception(exc)
         else:

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from backend.rig.errors import RigFileError
 from backend.rig.safety import SafetyLimits
 from backend.sts.config import PRESETS, StsConfig
 from sim.tasks import TASKS
@@ -57,13 +58,6 @@ CAMERA_NAMES = ("wrist", "sts")
 #: the start_joints key of the calibration start
 CALIBRATION = "calibration"
 TABLES = ("robot", "tool", "start_joints", "workspace", "cameras", "sts", "led")
-
-
-class RigFileError(ValueError):
-    """The rig file is missing, unreadable or invalid; the message names the field.
-
-    A ValueError (not studio's ConfigError: the backend does not import the studio);
-    ``serve`` and ``rig check`` turn it into an exit status of 2."""
 
 
 @dataclass(frozen=True)

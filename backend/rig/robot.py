@@ -18,19 +18,9 @@ from typing import Literal
 
 import numpy as np
 
+from backend.rig.errors import NotSupportedError
+
 StsMode = Literal["visual", "tactile"]
-
-
-class RobotError(RuntimeError):
-    """The robot refused or failed a command."""
-
-
-class NotConnectedError(RobotError):
-    """A command was sent to a backend that is not connected (call connect() first)."""
-
-
-class NotSupportedError(RobotError):
-    """This backend cannot do that (e.g. a simulated hand on real hardware)."""
 
 
 @dataclass

@@ -27,15 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from backend.rig.errors import SafetyError
 from sim.transforms import compose_tool_delta, quat_error_local
 
 #: Franka Panda joint limits (rad), also the twin's.
 PANDA_JOINT_LOWER = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973)
 PANDA_JOINT_UPPER = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973)
-
-
-class SafetyError(ValueError):
-    """A command was refused by a safety check; the arm holds and nothing changed."""
 
 
 @dataclass(frozen=True)

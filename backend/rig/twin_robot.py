@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotState, StsMode
+from backend.rig.errors import NotConnectedError
+from backend.rig.robot import RobotBackend, RobotState, StsMode
 
 if TYPE_CHECKING:
     from sim.twin import Twin

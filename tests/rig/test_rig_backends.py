@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from backend.rig.backends import ROBOTS, make_robot
+from backend.rig.errors import RobotError
 from backend.rig.polymetis import PolymetisRobot
 from backend.rig.rig import Rig
-from backend.rig.robot import RobotError
 
 
 def test_unknown_backend_lists_the_valid_names() -> None:

@@ -8,9 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from backend.rig.lease import LeaseHeld, LeaseRequired
+from backend.rig.errors import LeaseHeld, LeaseRequired, SafetyError
 from backend.rig.rig import Rig
-from backend.rig.safety import SafetyError
 from sim.errors import UnknownTaskError
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from backend.rig.rigfile import DESIGN_STIFFNESS, RigFileError, load_rigfile
+from backend.rig.errors import RigFileError
+from backend.rig.rigfile import DESIGN_STIFFNESS, load_rigfile
 from sim.tasks import TASKS
 from studio.cli import main
 from tests.fakes import fake_panda_py, fake_serial

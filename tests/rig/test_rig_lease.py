@@ -7,7 +7,8 @@ import logging
 
 import pytest
 
-from backend.rig.lease import Lease, LeaseHeld, LeaseRequired
+from backend.rig.errors import LeaseHeld, LeaseRequired
+from backend.rig.lease import Lease
 
 
 class Clock:

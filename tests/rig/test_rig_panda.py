@@ -12,12 +12,10 @@ import numpy as np
 import pytest
 
 from backend.rig.backends import make_robot
-from backend.rig.core import RigFaulted
+from backend.rig.errors import NotSupportedError, RigFaulted, RobotError, SafetyError
 from backend.rig.panda import PandaRobot
 from backend.rig.rig import Rig, RigConfig
 from backend.rig.rigfile import RigFile, load_rigfile
-from backend.rig.robot import NotSupportedError, RobotError
-from backend.rig.safety import SafetyError
 from tests.fakes import fake_panda_py, fake_serial
 from tests.fakes.fake_panda_py import FakeArm
 from tests.rig.panda_rig import LED_PORT, START_JOINTS, TOOL_OFFSET, rig_toml, write_rig

@@ -7,8 +7,7 @@ import threading
 import pytest
 
 from backend import store as st
-from backend.rig.core import ProgramBusy
-from backend.rig.programs import ProgramCancelled
+from backend.rig.errors import ProgramBusy, ProgramCancelled
 from backend.rig.rig import Rig
 
 

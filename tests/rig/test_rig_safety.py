@@ -10,10 +10,8 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.rig.core import RigFaulted
-from backend.rig.lease import LeaseRequired
+from backend.rig.errors import LeaseRequired, RigFaulted, SafetyError
 from backend.rig.rig import Rig, RigConfig
-from backend.rig.safety import SafetyError
 from tests.fakes.fake_panda import FakePanda
 
 
