@@ -32,6 +32,7 @@ from sim.configs import ConfigError
 
 if TYPE_CHECKING:  # at run time imported where used, like the other backend imports here
     from backend.assembly import JobLauncher, ProgramSpec, Studio
+    from backend.rig.rigfile import RigFile
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +89,7 @@ class ServeConfig:
         self.rig_file = _rig_file(self.robot, self.rig)
 
 
-def _rig_file(robot: str, path: Path | None) -> Any:
+def _rig_file(robot: str, path: Path | None) -> RigFile | None:
     """The validated rig file for a real robot (None on the twin); ConfigError otherwise."""
     from backend.rig.errors import RigFileError
     from backend.rig.rigfile import load_rigfile
