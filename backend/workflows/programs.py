@@ -9,7 +9,7 @@ are JSON-ready dicts (``GET /rig/program``).
 
 from __future__ import annotations
 
-from backend.server import ProgramSpec
+from backend.assembly import ProgramSpec
 from backend.workflows.requests import CalibrateRequest, ReplayEpisodeRequest, ScriptedDemoRequest
 from backend.workflows.service import (
     calibrate_program,
