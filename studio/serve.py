@@ -6,8 +6,8 @@ are marked aborted), start the rig (the twin by default), start the extra servic
 or SIGTERM, and stop everything in reverse order (an episode still recording is
 aborted, the arm holds).
 
-Hooks for the other parts of the studio, both lists of ``"module:attribute"`` loaded at
-start-up; a module that does not exist yet is skipped with a log line:
+What the studio assembles, lists of ``"module:attribute"`` imported at start-up (so that
+``backend`` never imports ``studio`` or ``models``):
 
 - :data:`SERVICES`: ``factory(studio: backend.server.Studio, config: ServeConfig) ->
   Service`` (an object with ``start()`` and ``stop()``; ``start`` must not block: run
@@ -101,16 +101,10 @@ def _rig_file(robot: str, path: Path | None) -> Any:
         raise ConfigError(str(exc)) from None
 
 
-def _load(spec: str) -> Any | None:
+def _load(spec: str) -> Any:
+    """The attribute named by ``"module:attribute"``."""
     module_name, _, attr = spec.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name is not None and module_name.startswith(exc.name):
-            log.info("%s is not installed yet; skipping it", module_name)
-            return None
-        raise
-    return getattr(module, attr)
+    return getattr(importlib.import_module(module_name), attr)
 
 
 def build_studio(config: ServeConfig) -> Any:
@@ -120,10 +114,10 @@ def build_studio(config: ServeConfig) -> Any:
 
     launchers: dict[str, Any] = {}
     for spec in JOB_LAUNCHERS:
-        launchers.update(_load(spec) or {})
+        launchers.update(_load(spec))
     programs: dict[str, Any] = {}
     for spec in PROGRAMS:
-        programs.update(_load(spec) or {})
+        programs.update(_load(spec))
     options: dict[str, Any] = {"render": config.images} if config.robot == "twin" else {}
     rig = RigConfig(realtime=config.realtime, images=config.images)
     if config.rig_file is not None:  # a real robot: its box and STS sensor, from the rig file
@@ -153,8 +147,6 @@ def run(config: ServeConfig) -> int:
         if config.ui:
             for spec in SERVICES:
                 factory = _load(spec)
-                if factory is None:
-                    continue
                 try:
                     studio.add_service(factory(studio, config))
                 except OSError as exc:  # e.g. the UI port is taken

@@ -8,9 +8,33 @@ import pytest
 from sim.demonstrator import DemoConfig, ScriptedDemonstrator
 from sim.env import StsEnv
 from sim.errors import ActionError
-from sim.replay import mean_normal_force, replay_poses
-from sim.tasks import CLOSED_ANGLE, OPEN_ANGLE, TASKS, get_task, judge
+from sim.tasks import CLOSED_ANGLE, MAX_STEPS, OPEN_ANGLE, TASKS, EpisodeJudge, get_task, judge
 from sim.twin import Twin
+
+
+def replay_poses(twin: Twin, task: str, start_q, poses) -> list[dict]:
+    """Command ``poses`` ((3,) m, (4,) wxyz, world) one per step from ``start_q``, the
+    plain stiff-arm replay (no force matching); the per-step ground truth."""
+    twin.reset_to_joints(start_q, task=task)
+    verdicts = EpisodeJudge(get_task(task))
+    for i, (pos, quat) in enumerate(poses[:MAX_STEPS]):
+        twin.set_desired_pose(pos, quat)
+        twin.step_control()
+        last = i == len(poses) - 1 or i == MAX_STEPS - 1
+        if verdicts.add(twin.ground_truth(), final=last).done:
+            break
+    return verdicts.history
+
+
+def mean_normal_force(history: list[dict], mask: list[bool] | None = None) -> float:
+    """Mean pressing force (N, -F_z on the membrane, tool frame) over the steps in handle
+    contact (or over ``mask``)."""
+    vals = [
+        -float(h["wrench"][2])
+        for k, h in enumerate(history)
+        if (h["handle_contact"] if mask is None else (k < len(mask) and mask[k]))
+    ]
+    return float(np.mean(vals)) if vals else 0.0
 
 
 @pytest.mark.parametrize("task", list(TASKS))
@@ -56,7 +80,7 @@ def test_plain_replay_reproduces_clearly_less_contact_force(twin: Twin, demos, t
     demo = demos[task]
     mask = [s.truth["handle_contact"] for s in demo.steps]
     poses = [(s.tool_pos, s.tool_quat) for s in demo.steps]
-    history, _ = replay_poses(twin, task, demo.start_q, poses)
+    history = replay_poses(twin, task, demo.start_q, poses)
     demo_force = mean_normal_force([s.truth for s in demo.steps])
     replay_force = mean_normal_force(history, mask)
     assert demo_force > 5.0

@@ -1,8 +1,10 @@
 """Jobs: list, get, cancel, and create through the studio's job launchers.
 
-The seam for the models work: ``Studio(job_launchers={"train": launch_train, ...})``
-where ``launch(store, config) -> Job`` creates the job row and starts its process;
-``POST /jobs {kind, config}`` calls it. Kinds not offered get 422 listing those that are.
+The kinds offered are the studio's job launchers, ``Studio(job_launchers={kind: launch})``
+(``sts-studio serve`` offers those of :mod:`backend.jobs.launchers`, their configs checked
+at submission): ``launch(store, config) -> Job`` creates the job row and starts its
+process; ``POST /jobs {kind, config}`` calls it. Kinds not offered get 422 listing those
+that are.
 """
 
 from __future__ import annotations
