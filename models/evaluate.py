@@ -26,6 +26,7 @@ from models.errors import EvaluationCancelled
 from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
 from models.poses import PoseHistory
+from sim.contract import MODE_INDEX, mode_of
 from sim.env import StsEnv
 from sim.errors import ActionError, SimError
 from sim.physics_domain import draw_and_apply
@@ -69,7 +70,7 @@ class EvalSummary:
 def _initial_mode(policy: Policy) -> str:
     if policy.spec.has_mode or policy.spec.fixed_mode is None:
         return "visual"
-    return "tactile" if policy.spec.fixed_mode > 0 else "visual"
+    return mode_of(policy.spec.fixed_mode)
 
 
 def _pose(pos: np.ndarray, quat: np.ndarray) -> list[float]:
@@ -126,7 +127,9 @@ def rollout(
             action = policy.act(inputs)
             obs, _r, terminated, truncated, info = env.step(action)
             if store is not None and episode_id is not None:
-                applied = np.concatenate([info["applied_action"], action[6:7]])
+                applied = np.concatenate(
+                    [info["applied_action"], action[MODE_INDEX : MODE_INDEX + 1]]
+                )
                 _record(store, episode_id, env, obs, applied, info["truth"], steps)
             steps += 1
             if terminated or truncated:

@@ -16,10 +16,11 @@ from torch import nn
 
 from models.errors import ObservationKeyError
 from models.keypoints import SpatialSoftArgmax
-from models.observations import IMAGE_KEYS, N_PREV_POSES, POSE_DIM, PREV_REL_POSES, REL_POSE
+from models.observations import IMAGE_KEYS, PREV_REL_POSES, REL_POSE
 from models.pretrained import RANDOM, load_imagenet_weights
 from models.resnet import ResNet18Trunk
 from models.spec import PolicySpec
+from sim.contract import N_PREV_POSES, POSE_DIM
 
 log = logging.getLogger(__name__)
 

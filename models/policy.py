@@ -20,8 +20,9 @@ from models.devices import resolve_device
 from models.episodes import decode_image, resize_image
 from models.errors import ObservationKeyError
 from models.network import PolicyNet
-from models.observations import IMAGE_KEYS, N_PREV_POSES, POSE_DIM, PREV_REL_POSES
-from models.spec import MODE_VISUAL, PolicySpec
+from models.observations import IMAGE_KEYS, PREV_REL_POSES
+from models.spec import PolicySpec
+from sim.contract import MODE_VISUAL, N_PREV_POSES, POSE_DIM
 
 
 class Policy:

@@ -14,6 +14,7 @@ from typing import Any
 
 from models.errors import ProfileError
 from models.spec import PolicySpec
+from sim.contract import ACTION_DELTA_DIM, ACTION_DIM, IMAGE_HEIGHT, IMAGE_WIDTH
 
 
 @dataclass(frozen=True)
@@ -24,8 +25,8 @@ class TrainProfile:
     description: str
     resnet_width: int = 64
     resnet_stages: int = 4
-    image_width: int = 212
-    image_height: int = 120
+    image_width: int = IMAGE_WIDTH
+    image_height: int = IMAGE_HEIGHT
     keypoints: int = 64
     pose_hidden: int = 128
     pose_features: int = 64
@@ -50,7 +51,7 @@ class TrainProfile:
     ) -> PolicySpec:
         return PolicySpec(
             observations=observations,
-            n_outputs=7 if has_mode else 6,
+            n_outputs=ACTION_DIM if has_mode else ACTION_DELTA_DIM,
             image_width=self.image_width,
             image_height=self.image_height,
             resnet_width=self.resnet_width,

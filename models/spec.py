@@ -6,10 +6,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from models.observations import validate_keys
-
-ACTION_DELTA_DIM = 6  # tool-frame translation (m) + rotation vector (rad)
-MODE_TACTILE = 1.0
-MODE_VISUAL = -1.0
+from sim.contract import ACTION_DELTA_DIM, ACTION_DIM, IMAGE_HEIGHT, IMAGE_WIDTH
 
 
 @dataclass(frozen=True)
@@ -27,9 +24,9 @@ class PolicySpec:
     """
 
     observations: tuple[str, ...]
-    n_outputs: int = 7
-    image_width: int = 212
-    image_height: int = 120
+    n_outputs: int = ACTION_DIM
+    image_width: int = IMAGE_WIDTH
+    image_height: int = IMAGE_HEIGHT
     resnet_width: int = 64
     resnet_stages: int = 4
     keypoints: int = 64
@@ -41,14 +38,14 @@ class PolicySpec:
     def __post_init__(self) -> None:
         object.__setattr__(self, "observations", validate_keys(self.observations))
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        if self.n_outputs not in (6, 7):
+        if self.n_outputs not in (ACTION_DELTA_DIM, ACTION_DIM):
             raise ValueError(
                 f"n_outputs must be 7 (delta + mode) or 6 (delta), not {self.n_outputs}"
             )
 
     @property
     def has_mode(self) -> bool:
-        return self.n_outputs == 7
+        return self.n_outputs == ACTION_DIM
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

@@ -25,11 +25,11 @@ from models.dataset import SampleDataset, build_dataset
 from models.episodes import EpisodeRecord, StepRecord
 from models.errors import DatasetError
 from models.observations import IMAGE_KEYS, STS_RGB, WRIST_RGB, validate_keys
+from sim.contract import ACTION_DELTA_DIM, MODE_VALUE
 
 log = logging.getLogger(__name__)
 
 CAMERA_OF = {WRIST_RGB: "wrist", STS_RGB: "sts"}
-MODE_VALUE = {"tactile": 1.0, "visual": -1.0}
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ def step_records(steps: list[Any]) -> list[StepRecord]:
     out = []
     for k, step in enumerate(steps):
         nxt = steps[k + 1] if k + 1 < len(steps) else None
-        action = None if nxt is None or nxt.action is None else nxt.action[:6]
+        action = None if nxt is None or nxt.action is None else nxt.action[:ACTION_DELTA_DIM]
         label = (nxt.mode_label or nxt.sts_mode) if nxt is not None else step.sts_mode
         out.append(
             StepRecord(

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.contract import IMAGE_SHAPE, STS_MODES
 from sim.env import StsEnv
 from sim.errors import ActionError
 from sim.tasks import TASKS
@@ -147,7 +148,7 @@ def _check(obs: dict, truth: dict) -> None:
     for key in ("wrist_rgb", "sts_rgb"):
         if key in obs:
             img = obs[key]
-            assert img.dtype == np.uint8 and img.shape == (120, 212, 3), f"{key} {img.shape}"
+            assert img.dtype == np.uint8 and img.shape == IMAGE_SHAPE, f"{key} {img.shape}"
     for key in ("tool_pos", "tool_quat", "rel_pose"):
         assert np.all(np.isfinite(obs[key])), f"non-finite {key}"
     assert np.all(np.isfinite(truth["wrench"])), "non-finite true contact wrench"
@@ -170,9 +171,7 @@ def fuzz_episode(
     rng = np.random.default_rng([seed, list(STRATEGIES).index(strategy)])
     k = -1
     try:
-        obs, info = env.reset(
-            seed=seed, options={"sts_mode": str(rng.choice(["visual", "tactile"]))}
-        )
+        obs, info = env.reset(seed=seed, options={"sts_mode": str(rng.choice(STS_MODES))})
         _check(obs, info["truth"])
         for k in range(steps):
             try:

@@ -1,10 +1,15 @@
-"""Where the twin's MJCF lives and the names the rest of the code relies on."""
+"""Where the twin's MJCF lives and the names the rest of the code relies on.
+
+Image sizes, frames and the other conventions of the data are in :mod:`sim.contract`.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import mujoco
+if TYPE_CHECKING:  # the names below are read without loading MuJoCo (STS config, CLI)
+    import mujoco
 
 ASSETS = Path(__file__).parent / "assets"
 SCENE_XML = ASSETS / "scene.xml"
@@ -18,17 +23,19 @@ HAND_BODY = "hand"
 MEMBRANE_GEOM = "sts_membrane"
 WRIST_CAMERA = "wrist_camera"
 STS_CAMERA = "sts_camera"
-IMAGE_WIDTH = 212
-IMAGE_HEIGHT = 120
 
 
 def load_model(path: Path | str = SCENE_XML) -> mujoco.MjModel:
     """Compile an MJCF file (default: the twin's scene with robot and cabinet)."""
+    import mujoco
+
     return mujoco.MjModel.from_xml_path(str(path))
 
 
 def robot_geom_ids(model: mujoco.MjModel) -> set[int]:
     """Ids of every geom on the robot (bodies from link0 down, the STS finger included)."""
+    import mujoco
+
     root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link0")
     ids = set()
     for g in range(model.ngeom):

@@ -21,13 +21,23 @@ from __future__ import annotations
 import logging
 import os
 from dataclasses import dataclass, field
-from typing import Literal
 
 import mujoco
 import numpy as np
 
 from sim import scene
 from sim.cabinet import DOORS, DoorModel, HingeSpring
+from sim.contract import (
+    ACTION_DELTA_DIM,
+    CONTROL_HZ,
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
+    MAX_STEP_ROT_RAD,
+    MAX_STEP_TRANS_M,
+    STS_MODES,
+    StsMode,
+    cap_tool_delta,
+)
 from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
 from sim.errors import ActionError, IKError, TwinFailure, twin_call
 from sim.ik import solve_ik
@@ -49,7 +59,6 @@ from sim.transforms import (
 
 log = logging.getLogger(__name__)
 
-StsMode = Literal["visual", "tactile"]
 #: Joint configuration the IK starts from (elbow up, wrist turned so the finger
 #: points sideways at the doors).
 Q_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
@@ -57,12 +66,12 @@ Q_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 
 @dataclass(frozen=True)
 class TwinConfig:
-    """Settings of the twin. Caps are per 10 Hz step (the released system's values)."""
+    """Settings of the twin. Caps are per control step (defaults: :mod:`sim.contract`)."""
 
-    control_hz: float = 10.0  # the policy interface
+    control_hz: float = CONTROL_HZ  # the policy interface
     controller_hz: float = 500.0  # the impedance controller (torques held between updates)
-    max_step_trans: float = 0.05  # m, cap on the norm of an action's translation
-    max_step_rot: float = 0.08  # rad, cap on the norm of an action's rotation
+    max_step_trans: float = MAX_STEP_TRANS_M  # m, cap on the norm of an action's translation
+    max_step_rot: float = MAX_STEP_ROT_RAD  # rad, cap on the norm of an action's rotation
     hand_stiffness: float = 300.0  # N/m, the "hand" spring pulling the wrist in teach
     hand_damping: float = 25.0  # N s/m
     hand_rot_stiffness: float = 3.0  # Nm/rad
@@ -330,26 +339,18 @@ class Twin:
         Over-cap deltas are scaled down to the caps (what a policy's output gets), or
         refused with ActionError when ``strict`` (what an operator's command gets)."""
         a = np.asarray(delta, float)
-        if a.shape != (6,):
+        if a.shape != (ACTION_DELTA_DIM,):
             raise ActionError(
                 f"action must have 6 values (dx, dy, dz in m; rx, ry, rz in rad), got shape {a.shape}"
             )
         if not np.all(np.isfinite(a)):
             raise ActionError(f"action has non-finite values {a.tolist()}; the arm holds its pose")
-        out = a.copy()
-        for sl, cap in (
-            (slice(0, 3), self.config.max_step_trans),
-            (slice(3, 6), self.config.max_step_rot),
-        ):
-            n = float(np.linalg.norm(out[sl]))
-            if n > cap:
-                if strict:
-                    unit = "m" if sl.start == 0 else "rad"
-                    raise ActionError(
-                        f"action {'translation' if unit == 'm' else 'rotation'} of {n:.4f} {unit} exceeds "
-                        f"the per-step cap of {cap} {unit}; the arm holds its pose"
-                    )
-                out[sl] *= cap / n
+        out, over = cap_tool_delta(a, self.config.max_step_trans, self.config.max_step_rot)
+        if over is not None and strict:
+            raise ActionError(
+                f"action {over.part} of {over.norm:.4f} {over.unit} exceeds "
+                f"the per-step cap of {over.cap} {over.unit}; the arm holds its pose"
+            )
         return out
 
     def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:
@@ -364,7 +365,7 @@ class Twin:
         return applied
 
     def set_sts_mode(self, mode: StsMode) -> None:
-        if mode not in ("visual", "tactile"):
+        if mode not in STS_MODES:
             raise ActionError(f"STS mode must be 'visual' or 'tactile', got {mode!r}")
         self.sts_mode = mode
 
@@ -494,7 +495,7 @@ class Twin:
     @property
     def renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, scene.IMAGE_HEIGHT, scene.IMAGE_WIDTH)
+            self._renderer = mujoco.Renderer(self.model, IMAGE_HEIGHT, IMAGE_WIDTH)
             flags = self._renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0

@@ -66,6 +66,8 @@ import numpy as np
 
 from backend.interop.episodes import EpisodeData
 from backend.interop.video import CODEC_NAMES, CODECS
+from sim.contract import CAMERAS as CAMERAS
+from sim.contract import N_PREV_POSES, POSE_DIM
 
 CODEBASE_VERSION = "v3.0"
 FPS = 10
@@ -79,13 +81,12 @@ TASKS_PATH = "meta/tasks.parquet"
 INFO_PATH = "meta/info.json"
 STATS_PATH = "meta/stats.json"
 ROBOT_TYPE = "franka_panda_sts"
-CAMERAS = ("wrist", "sts")
 
 POSE_NAMES = ["x", "y", "z", "qw", "qx", "qy", "qz"]
 STATE_NAMES = (
     [f"tool.{n}" for n in POSE_NAMES]
     + [f"rel.{n}" for n in POSE_NAMES]
-    + [f"prev{k}.{n}" for k in range(1, 6) for n in POSE_NAMES]
+    + [f"prev{k}.{n}" for k in range(1, N_PREV_POSES + 1) for n in POSE_NAMES]
     + [f"joint{j}" for j in range(7)]
 )
 ACTION_NAMES = ["dx", "dy", "dz", "rx", "ry", "rz", "mode"]
@@ -107,7 +108,7 @@ class Feature:
 
 
 def _state(ep: EpisodeData) -> np.ndarray:
-    prev = ep.previous_relative_poses().reshape(ep.length, 35)
+    prev = ep.previous_relative_poses().reshape(ep.length, N_PREV_POSES * POSE_DIM)
     return np.concatenate([ep.measured_pose, ep.relative_poses(), prev, ep.joints], axis=1).astype(
         np.float32
     )

@@ -42,6 +42,7 @@ from backend.interop.episodes import EpisodeData, dataset_episodes, read_episode
 from backend.interop.errors import Cancelled
 from backend.interop.lerobot_export import ExportResult, Progress
 from backend.interop.output import staged
+from sim.contract import N_PREV_POSES, POSE_DIM
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +52,7 @@ def observations(ep: EpisodeData) -> dict[str, np.ndarray]:
     obs = {
         "tool_pose": ep.measured_pose.astype(np.float32),
         "rel_pose": ep.relative_poses(),
-        "prev_rel_poses": ep.previous_relative_poses().reshape(ep.length, 35),
+        "prev_rel_poses": ep.previous_relative_poses().reshape(ep.length, N_PREV_POSES * POSE_DIM),
         "joints": ep.joints.astype(np.float32),
         "tactile_wrench": ep.wrench.astype(np.float32),
         "contact": ep.contact.astype(np.float32).reshape(-1, 1),

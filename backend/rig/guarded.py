@@ -16,8 +16,7 @@ import numpy as np
 from backend.rig.robot import RobotBackend, RobotState
 from backend.rig.safety import SafetyError, SafetyLimits
 from backend.rig.tactile import TactileChannel
-
-STS_MODES = ("visual", "tactile")
+from sim.contract import STS_MODES
 
 
 class GuardedRobot:

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from typing import Any
 
 from backend.rig.rigfile import LedSpec
+from sim.contract import STS_MODES
 
 log = logging.getLogger(__name__)
 
@@ -107,8 +108,8 @@ class SerialLedSwitch(LedSwitch):
             raise LedError(f"writing to the LED switch on {self.spec.port} failed: {exc}") from exc
 
     def set_mode(self, mode: str) -> None:
-        if mode not in ("visual", "tactile"):
-            raise LedError(f"STS mode {mode!r} is not valid; valid: visual, tactile")
+        if mode not in STS_MODES:
+            raise LedError(f"STS mode {mode!r} is not valid; valid: {', '.join(STS_MODES)}")
         self._write(self.spec.visual if mode == "visual" else self.spec.tactile)
         self.mode = mode
 

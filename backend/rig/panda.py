@@ -56,8 +56,8 @@ from backend.rig.robot import (
     RobotBackend,
     RobotError,
     RobotState,
-    StsMode,
 )
+from sim.contract import StsMode
 from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
 
 log = logging.getLogger(__name__)

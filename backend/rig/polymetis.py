@@ -25,7 +25,8 @@ import numpy as np
 
 from backend.rig.cameras import CameraError, CameraSet
 from backend.rig.rigfile import DESIGN_STIFFNESS, CameraSpec
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
+from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState
+from sim.contract import CAMERAS, IMAGE_HEIGHT, IMAGE_WIDTH, StsMode
 from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
 
 log = logging.getLogger(__name__)
@@ -51,7 +52,7 @@ class PolymetisConfig:
     tool_offset_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     wrist_camera: int | str | None = None
     sts_camera: int | str | None = None
-    image_size: tuple[int, int] = (212, 120)  # width, height delivered to the rig
+    image_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT)  # width, height delivered to the rig
     task_start_joints: dict[str, tuple[float, ...]] | None = None
     sts_switch: Callable[[str], None] | None = None
 
@@ -60,7 +61,7 @@ def camera_specs(config: PolymetisConfig) -> dict[str, CameraSpec]:
     """The configured cameras: an int is a device index, ``/dev/...`` a V4L2 path,
     anything else a video file."""
     specs = {}
-    for name in ("wrist", "sts"):
+    for name in CAMERAS:
         src = getattr(config, f"{name}_camera")
         if src is None:
             continue

@@ -40,6 +40,7 @@ from typing import Any, Literal
 
 from backend.rig.safety import SafetyLimits
 from backend.sts.config import PRESETS, StsConfig
+from sim.contract import CAMERAS, IMAGE_HEIGHT, IMAGE_WIDTH
 from sim.tasks import TASKS
 
 #: Cartesian stiffness (DESIGN.md section 3): 750 N/m translational, 15 Nm/rad rotational.
@@ -53,7 +54,6 @@ DESIGN_DAMPING_RATIO = 0.675
 DESIGN_NULLSPACE_STIFFNESS = 10.0
 
 LED_KINDS = ("manual", "serial")
-CAMERA_NAMES = ("wrist", "sts")
 #: the start_joints key of the calibration start
 CALIBRATION = "calibration"
 TABLES = ("robot", "tool", "start_joints", "workspace", "cameras", "sts", "led")
@@ -288,7 +288,11 @@ def _camera(name: str, data: Any, folder: Path) -> CameraSpec:
                 "device index, a /dev/video path, or an existing video file)"
             )
         source = path
-    default_w, default_h = (212, 120) if name == "wrist" else (160, 120)
+    # the wrist camera as the twin renders it; the STS as the real sensor delivers it
+    real = PRESETS["real"]
+    default_w, default_h = (
+        (IMAGE_WIDTH, IMAGE_HEIGHT) if name == "wrist" else (real.image_width, real.image_height)
+    )
     return CameraSpec(
         name=name,
         source=source,
@@ -299,8 +303,8 @@ def _camera(name: str, data: Any, folder: Path) -> CameraSpec:
 
 
 def _cameras(data: Any, folder: Path) -> dict[str, CameraSpec]:
-    t = _Table(data, "cameras", CAMERA_NAMES)
-    return {name: _camera(name, t.data[name], folder) for name in CAMERA_NAMES if t.has(name)}
+    t = _Table(data, "cameras", CAMERAS)
+    return {name: _camera(name, t.data[name], folder) for name in CAMERAS if t.has(name)}
 
 
 def _sts(data: Any) -> StsConfig:

@@ -8,6 +8,7 @@ headless scripts, the one thread that owns the backend); none is thread-safe.
 Frames and units: world frame of the robot base, z up; poses are of the tool frame
 (the STS membrane, +z out of it), position (3,) m and quaternion (4,) wxyz; actions are
 tool-frame deltas (6,) (m, rotation vector rad). Images are (120, 212, 3) uint8 RGB.
+These conventions are :mod:`sim.contract`'s.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-StsMode = Literal["visual", "tactile"]
+from sim.contract import CONTROL_HZ, StsMode
 
 
 class RobotError(RuntimeError):
@@ -58,7 +59,7 @@ class RobotBackend(ABC):
 
     #: "twin" or "hardware"; workflows use it to decide e.g. automatic success.
     kind: Literal["twin", "hardware"] = "hardware"
-    control_hz: float = 10.0
+    control_hz: float = CONTROL_HZ
     #: set by the rig before each :meth:`step`: False while nobody watches or records a
     #: camera and no program runs, so :meth:`step` may skip rendering or reading them.
     images_wanted: bool = True

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.contract import MAX_STEP_ROT_RAD, MAX_STEP_TRANS_M, cap_tool_delta
 from sim.transforms import compose_tool_delta, quat_error_local
 
 #: Franka Panda joint limits (rad), also the twin's.
@@ -49,9 +50,9 @@ class SafetyLimits:
     #: targets must keep this far from a joint limit; the monitor faults inside it
     joint_margin_rad: float = 0.005
     #: cap on an action's translation and a desired pose's jump per command (m)
-    max_step_trans: float = 0.05
+    max_step_trans: float = MAX_STEP_TRANS_M
     #: cap on an action's rotation and a desired pose's turn per command (rad)
-    max_step_rot: float = 0.08
+    max_step_rot: float = MAX_STEP_ROT_RAD
     #: the measured tool may overshoot the box by this much before the rig faults
     monitor_margin_m: float = 0.02
     #: tolerated |norm - 1| of a commanded quaternion
@@ -128,19 +129,12 @@ class SafetyLimits:
 
     def cap_action(self, delta: np.ndarray, strict: bool) -> np.ndarray:
         """Cap a tool-frame delta (6,) to the per-step caps: scaled down, or refused when strict."""
-        out = delta.copy()
-        for sl, cap, unit, part in (
-            (slice(0, 3), self.max_step_trans, "m", "translation"),
-            (slice(3, 6), self.max_step_rot, "rad", "rotation"),
-        ):
-            n = float(np.linalg.norm(out[sl]))
-            if n > cap:
-                if strict:
-                    raise SafetyError(
-                        f"action {part} of {n:.4f} {unit} exceeds the per-step cap of {cap} "
-                        f"{unit}; the arm holds"
-                    )
-                out[sl] *= cap / n
+        out, over = cap_tool_delta(delta, self.max_step_trans, self.max_step_rot)
+        if over is not None and strict:
+            raise SafetyError(
+                f"action {over.part} of {over.norm:.4f} {over.unit} exceeds the per-step cap "
+                f"of {over.cap} {over.unit}; the arm holds"
+            )
         return out
 
     def check_action_target(

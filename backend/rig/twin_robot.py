@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotState, StsMode
+from backend.rig.robot import NotConnectedError, RobotBackend, RobotState
+from sim.contract import StsMode
 
 if TYPE_CHECKING:
     from sim.twin import Twin

@@ -13,7 +13,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-H, W = 120, 212
+from sim.contract import IMAGE_HEIGHT as H
+from sim.contract import IMAGE_WIDTH as W
 
 
 def wrist_frame(i: int) -> np.ndarray:

@@ -10,19 +10,20 @@ from datetime import UTC, datetime
 from typing import Any
 
 from backend.store.errors import InvalidValue
+from sim.contract import ACTION_DELTA_DIM, ACTION_DIM, POSE_DIM
+from sim.contract import CAMERAS as CAMERAS
+from sim.contract import STS_MODES as STS_MODES
 
 KINDS = ("raw", "replay", "calibration", "rollout")
 OUTCOMES = ("success", "failure", "unknown")
 STATUSES = ("recording", "complete", "aborted", "deleted")
-STS_MODES = ("visual", "tactile")
-CAMERAS = ("wrist", "sts")
 JOB_STATUSES = ("queued", "running", "succeeded", "failed", "cancelled")
 JOB_FINAL = ("succeeded", "failed", "cancelled")
 EPISODE_ORDERS = ("newest", "oldest", "failed_first")
-POSE_LEN = 7  # x, y, z (m), qw, qx, qy, qz
+POSE_LEN = POSE_DIM  # x, y, z (m), qw, qx, qy, qz
 JOINTS_LEN = 7  # rad
 WRENCH_LEN = 4  # F~x, F~y, F~z, tau~z (unscaled)
-ACTION_LENS = (6, 7)  # 6-DoF tool delta (m, rotvec rad) [+ mode]
+ACTION_LENS = (ACTION_DELTA_DIM, ACTION_DIM)  # 6-DoF tool delta (m, rotvec rad) [+ mode]
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sim.configs import ConfigError
+from sim.contract import IMAGE_HEIGHT, IMAGE_WIDTH
 
 Homography = tuple[
     tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
@@ -60,8 +61,8 @@ class StsConfig:
     """
 
     name: str = "sim"
-    image_width: int = 212
-    image_height: int = 120
+    image_width: int = IMAGE_WIDTH
+    image_height: int = IMAGE_HEIGHT
     resize: bool = False
     homography: Homography | None = None
     border_px: int = 10

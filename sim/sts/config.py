@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from sim.configs import ConfigError
+from sim.contract import IMAGE_HEIGHT, IMAGE_WIDTH, STS_MODES
+from sim.scene import MEMBRANE_GEOM, STS_CAMERA, TOOL_SITE
 
-Mode = Literal["visual", "tactile"]
-MODES: tuple[str, ...] = ("visual", "tactile")
 ForceSource = Literal["contact", "pad"]
 
 #: N/m, shear stiffness of the membrane's stuck patch against the camera. Mindlin's
@@ -78,11 +78,11 @@ class StsSimConfig:
     later (like the real LED link). ``seed`` seeds the image noise.
     """
 
-    width: int = 212
-    height: int = 120
-    camera: str = "sts_camera"
-    membrane_geom: str = "sts_membrane"
-    tool_site: str = "tool"
+    width: int = IMAGE_WIDTH
+    height: int = IMAGE_HEIGHT
+    camera: str = STS_CAMERA
+    membrane_geom: str = MEMBRANE_GEOM
+    tool_site: str = TOOL_SITE
     dot_cols: int = 20
     dot_rows: int = 10
     dot_pitch_px: float = 9.8
@@ -267,6 +267,6 @@ def sts_optics_config(name: str, **changes: object) -> StsSimConfig:
 
 def check_mode(mode: str) -> str:
     """Return ``mode`` if it is a valid STS mode, else raise ConfigError naming the valid ones."""
-    if mode not in MODES:
-        raise ConfigError(f"unknown STS mode {mode!r}; valid modes: {', '.join(MODES)}")
+    if mode not in STS_MODES:
+        raise ConfigError(f"unknown STS mode {mode!r}; valid modes: {', '.join(STS_MODES)}")
     return mode

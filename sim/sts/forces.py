@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim.scene import PAD_JOINTS
 from sim.sts.geometry import SensorGeometry
 
 
@@ -92,7 +93,7 @@ def contact_wrench(model: mujoco.MjModel, data: mujoco.MjData, geo: SensorGeomet
 class PadSprings:
     """The pad joints' spring forces: the gel's lumped normal, shear and twist springs."""
 
-    NAMES = ("sts_pad_x", "sts_pad_y", "sts_pad_z", "sts_pad_twist")
+    NAMES = PAD_JOINTS
 
     def __init__(self, model: mujoco.MjModel):
         ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in self.NAMES]

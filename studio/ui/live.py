@@ -18,11 +18,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sim.contract import IMAGE_SHAPE
+
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
 
 WINDOW = 100  # ticks shown in the rolling plot (10 s at 10 Hz)
-_BLANK = np.zeros((120, 212, 3), np.uint8)
+_BLANK = np.zeros(IMAGE_SHAPE, np.uint8)
 _SCALES = {"x": {"time": False}, "flag": {"auto": False, "range": (0.0, 1.2)}}
 _SERIES = (
     {"label": "UI time (s)"},

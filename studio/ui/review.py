@@ -22,6 +22,7 @@ import numpy as np
 
 from backend import store as st
 from backend.store import values as store_values
+from sim.contract import IMAGE_SHAPE
 from sim.tasks import TASKS
 from studio.ui import forms
 from studio.ui.dataset_export import DatasetExport
@@ -33,7 +34,7 @@ if TYPE_CHECKING:
 
 ANY = "(any)"
 NONE_FOUND = "(no episodes match)"
-_BLANK = np.zeros((120, 212, 3), np.uint8)
+_BLANK = np.zeros(IMAGE_SHAPE, np.uint8)
 
 
 def _decode(frame: st.Frame) -> np.ndarray:

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState, StsMode
+from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState
+from sim.contract import StsMode
 from sim.tasks import TASKS, get_task
 from sim.transforms import compose_tool_delta
 from tests.fakes.sts_images import FakeSts

@@ -33,6 +33,7 @@ from backend.api.schemas.rig import (
     StsModeIn,
 )
 from backend.rig.snapshot import MEDIA_TYPES
+from sim.contract import CameraName
 
 router = APIRouter(prefix="/rig", tags=["rig"])
 ERRORS: dict[int | str, dict[str, Any]] = {
@@ -81,7 +82,7 @@ def _with_images(rig: Any, snap: Any) -> Any:
 )
 def get_image(
     rig: RigDep,
-    camera: Literal["wrist", "sts"],
+    camera: CameraName,
     format: Literal["jpeg", "png"] = "jpeg",
 ) -> Response:
     """The latest image of a camera (``wrist`` or ``sts``)."""

@@ -15,6 +15,7 @@ from backend.api.routes.rig import ERRORS
 from backend.api.schemas.episodes import FrameRef, StepOut
 from backend.rig.snapshot import MEDIA_TYPES, encode_image
 from backend.store.images import decode
+from sim.contract import CameraName
 
 router = APIRouter(prefix="/episodes/{episode_id}", tags=["steps"])
 
@@ -60,7 +61,7 @@ def get_frame(
     store: StoreDep,
     episode_id: EpisodeId,
     index: Annotated[int, Path(ge=0, le=2**62)],
-    camera: Literal["wrist", "sts"],
+    camera: CameraName,
     format: Literal["stored", "png", "jpeg"] = Query(
         "stored", description="the stored bytes, or transcoded"
     ),

@@ -18,8 +18,8 @@ from backend.api.schemas.common import (
     Text,
     Vec3,
 )
+from sim.contract import StsMode
 
-StsModeName = Literal["visual", "tactile"]
 EpisodeKind = Literal["raw", "replay", "calibration", "rollout"]
 Outcome = Literal["success", "failure", "unknown"]
 
@@ -53,7 +53,7 @@ class HandTargetIn(RequestBody):
 
 
 class StsModeIn(RequestBody):
-    mode: StsModeName
+    mode: StsMode
 
 
 class RecordingStartIn(RequestBody):
