@@ -18,7 +18,8 @@ import torch
 from models.episodes import EpisodeRecord, decode_image, resize_image
 from models.errors import DatasetError
 from models.observations import IMAGE_KEYS, PREV_REL_POSES, REL_POSE, validate_keys
-from models.poses import previous_poses, relative_pose
+from sim.contract import ACTION_DELTA_DIM, IMAGE_HEIGHT, IMAGE_WIDTH, MODE_TACTILE, MODE_VISUAL
+from sim.transforms import previous_poses, relative_pose
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +89,7 @@ def _usable(ep: EpisodeRecord, image_keys: list[str]) -> str | None:
 def build_dataset(
     episodes: Iterable[EpisodeRecord],
     observations: Sequence[str],
-    image_size: tuple[int, int] = (212, 120),
+    image_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT),
     max_episodes: int | None = None,
     has_mode: bool | None = None,
     name: str = "dataset",
@@ -123,8 +124,8 @@ def build_dataset(
         for t, step in enumerate(ep.steps):
             if step.action is None:
                 continue
-            action = np.asarray(step.action, dtype=np.float32).reshape(-1)[:6]
-            if action.shape != (6,) or not np.all(np.isfinite(action)):
+            action = np.asarray(step.action, dtype=np.float32).reshape(-1)[:ACTION_DELTA_DIM]
+            if action.shape != (ACTION_DELTA_DIM,) or not np.all(np.isfinite(action)):
                 raise DatasetError(
                     f"{name}: episode {ep.episode_id} step {t} action must be 6 finite values, "
                     f"got {action.shape}"
@@ -135,7 +136,7 @@ def build_dataset(
             rel.append(series[t])
             prev.append(previous_poses(series, t))
             targets.append(action)
-            labels.append(1.0 if step.mode_label > 0 else -1.0)
+            labels.append(MODE_TACTILE if step.mode_label > 0 else MODE_VISUAL)
             sensor.append(step.sensor_mode)
             episode_of.append(e)
     if not episode_ids:

@@ -1,9 +1,9 @@
 """Observation keys a policy may take, and their shapes.
 
 Images are uint8 RGB, (H, W, 3) per step as stored and (B, 3, H, W) as batched tensors.
-Poses are relative to the episode's start (see :mod:`models.poses`): ``rel_pose`` is (7,)
-= xyz in m + unit quaternion wxyz; ``prev_rel_poses`` is (5, 7), the five previous relative
-poses, most recent first.
+Poses are relative to the episode's start (:func:`sim.transforms.relative_pose`; sizes in
+:mod:`sim.contract`): ``rel_pose`` is (7,) = xyz in m + unit quaternion wxyz;
+``prev_rel_poses`` is (5, 7), the five previous relative poses, most recent first.
 """
 
 from __future__ import annotations
@@ -20,8 +20,6 @@ PREV_REL_POSES = "prev_rel_poses"
 IMAGE_KEYS = (WRIST_RGB, STS_RGB)
 POSE_KEYS = (REL_POSE, PREV_REL_POSES)
 ALL_KEYS = IMAGE_KEYS + POSE_KEYS
-N_PREV_POSES = 5
-POSE_DIM = 7
 
 #: Named observation sets (used by the CLI and the UI); any non-empty subset is allowed.
 OBSERVATION_SETS: dict[str, tuple[str, ...]] = {

@@ -1,7 +1,8 @@
-"""Relative poses for policy inputs. Quaternions are wxyz, unit norm.
+"""The running relative-pose history a rollout keeps (one per episode).
 
-The conventions and the math live in :mod:`sim.relative_pose` (dataset export in the
-backend uses them too); this module adds the running history a rollout keeps.
+The relative pose itself and its conventions are :func:`sim.transforms.relative_pose`
+(dataset export in the backend uses it too): xyz in m in the start tool frame, unit
+quaternion wxyz with w >= 0.
 """
 
 from __future__ import annotations
@@ -10,28 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from models.observations import N_PREV_POSES
-from sim.relative_pose import (
-    previous_poses,
-    quat_conj,
-    quat_mul,
-    quat_to_matrix,
-    relative_pose,
-    relative_pose_series,
-)
-
-__all__ = [
-    "IDENTITY",
-    "PoseHistory",
-    "previous_poses",
-    "quat_conj",
-    "quat_mul",
-    "quat_to_matrix",
-    "relative_pose",
-    "relative_pose_series",
-]
-
-IDENTITY = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)  # the start itself
+from sim.contract import N_PREV_POSES
+from sim.transforms import relative_pose
 
 
 class PoseHistory:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from models.episodes import EpisodeRecord, StepRecord
-from models.poses import quat_to_matrix
+from sim.contract import IMAGE_HEIGHT, IMAGE_WIDTH, MODE_TACTILE, MODE_VISUAL
+from sim.transforms import quat_to_mat
 
 NOMINAL = np.array([0.5, 0.0, 0.4])  # m, world
 DRIFT = np.array([0.01, 0.0, 0.0])  # m per step, world
@@ -37,8 +38,8 @@ def _sts(width: int, height: int, shift: int, tactile: bool) -> np.ndarray:
 def make_episodes(
     n_episodes: int = 4,
     steps: int = 20,
-    width: int = 212,
-    height: int = 120,
+    width: int = IMAGE_WIDTH,
+    height: int = IMAGE_HEIGHT,
     seed: int = 0,
     mode_switching: bool = True,
 ) -> list[EpisodeRecord]:
@@ -50,7 +51,7 @@ def make_episodes(
         angle = rng.uniform(-0.15, 0.15)
         start[3:] = (np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2))
         velocity = rng.uniform(-0.01, 0.01, 3) + DRIFT
-        rot = quat_to_matrix(start[3:])
+        rot = quat_to_mat(start[3:])
         poses = [start.copy() for _ in range(steps)]
         for t in range(steps):
             poses[t][:3] = start[:3] + t * velocity
@@ -63,7 +64,7 @@ def make_episodes(
                 StepRecord(
                     pose=poses[t],
                     action=action,
-                    mode_label=1.0 if (tactile or not mode_switching) else -1.0,
+                    mode_label=MODE_TACTILE if (tactile or not mode_switching) else MODE_VISUAL,
                     wrist_rgb=_wrist(width, height, frac, 0.5 + 20 * velocity[1], rng),
                     sts_rgb=_sts(width, height, t if tactile else 0, tactile),
                 )

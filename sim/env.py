@@ -5,10 +5,10 @@
     obs, reward, terminated, truncated, info = env.step(action)
 
 An action is (7,): a tool-frame delta (dx, dy, dz in m; rotation vector in rad),
-capped per step at 0.05 m and 0.08 rad, then the STS mode (> 0 tactile, <= 0
-visual). Observations are a dict: ``wrist_rgb`` and ``sts_rgb`` (120, 212, 3) uint8,
-``tool_pos`` (3,) m and ``tool_quat`` (4,) wxyz (world), ``rel_pose`` (7,) the tool
-pose relative to the episode's start (xyz in the start tool frame, quaternion), and
+capped per step (0.05 m and 0.08 rad), then the STS mode (> 0 tactile, <= 0
+visual); layout and caps are :mod:`sim.contract`'s. Observations are a dict: ``wrist_rgb`` and ``sts_rgb`` (120, 212, 3) uint8,
+``tool_pos`` (3,) m and ``tool_quat`` (4,) wxyz (world), ``rel_pose`` (7,) float32 the
+tool pose relative to the episode's start (:func:`sim.transforms.relative_pose`), and
 ``sts_mode``. Ground truth goes in ``info["truth"]``, never in the observation.
 Reward is 1 on the step the task succeeds, else 0. ``reset(seed=s)`` gives the same
 episode for the same ``s`` and actions whatever the env ran before; a failure of the
@@ -21,19 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from sim.contract import ACTION_DELTA_DIM, ACTION_DIM, MODE_INDEX, mode_of
 from sim.errors import ActionError, twin_call
 from sim.tasks import MAX_STEPS, EpisodeJudge, Outcome, get_task
-from sim.transforms import quat_conj, quat_mul, quat_to_mat
+from sim.transforms import relative_pose
 from sim.twin import Twin, TwinConfig
-
-
-def relative_pose(pos, quat, start_pos, start_quat) -> np.ndarray:
-    """(7,) pose relative to a start pose: position in the start tool frame, quaternion."""
-    rel_p = quat_to_mat(start_quat).T @ (np.asarray(pos) - np.asarray(start_pos))
-    rel_q = quat_mul(quat_conj(start_quat), quat)
-    if rel_q[0] < 0:
-        rel_q = -rel_q
-    return np.concatenate([rel_p, rel_q])
 
 
 class StsEnv:
@@ -65,13 +57,13 @@ class StsEnv:
             raise ActionError(
                 f"action must be 6 or 7 numbers (6-DoF tool delta [+ mode]), got {action!r}"
             ) from None
-        if a.shape not in ((6,), (7,)):
+        if a.shape not in ((ACTION_DELTA_DIM,), (ACTION_DIM,)):
             raise ActionError(
                 f"action must have 6 or 7 values (6-DoF tool delta [+ mode]), got shape {a.shape}"
             )
-        applied = self.twin.apply_action(a[:6])
-        if a.shape == (7,):
-            self.twin.set_sts_mode("tactile" if a[6] > 0 else "visual")
+        applied = self.twin.apply_action(a[:ACTION_DELTA_DIM])
+        if a.shape == (ACTION_DIM,):
+            self.twin.set_sts_mode(mode_of(a[MODE_INDEX]))
         self.twin.step_control()
         truth = self.twin.ground_truth()
         n = len(self._judge.history) + 1
@@ -88,7 +80,7 @@ class StsEnv:
         obs = {
             "tool_pos": pos,
             "tool_quat": quat,
-            "rel_pose": relative_pose(pos, quat, *self._start),
+            "rel_pose": relative_pose(np.concatenate(self._start), np.concatenate([pos, quat])),
             "sts_mode": self.twin.sts_mode,
         }
         if self.render:

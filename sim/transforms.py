@@ -1,12 +1,21 @@
-"""Rigid-body helpers. Quaternions are (w, x, y, z), unit norm; rotation vectors in rad.
+"""Quaternions and poses: the one module for rigid-body maths (NumPy, float64).
 
-Thin wrappers around MuJoCo's C routines (``mju_*``) so that per-step code stays fast.
+Conventions (:mod:`sim.contract`): quaternions are (4,) ``(w, x, y, z)``, unit norm;
+rotation vectors (3,) are axis * angle in rad; a pose is (7,) ``[x, y, z, qw, qx, qy,
+qz]``, position in m, world frame unless named otherwise. A tool-frame delta (6,) is a
+translation (m) along the current tool axes and a rotation vector (rad) about them.
+
+The quaternion routines are thin wrappers around MuJoCo's C routines (``mju_*``) so that
+per-step code stays fast. The relative poses at the end are the policy inputs, shared by
+the twin's env, dataset export (``backend.interop``) and training (``models``).
 """
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+
+from sim.contract import N_PREV_POSES, POSE_DIM
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -17,6 +26,7 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def quat_conj(q: np.ndarray) -> np.ndarray:
+    """The conjugate (the inverse of a unit quaternion)."""
     out = np.empty(4)
     mujoco.mju_negQuat(out, np.asarray(q, float))
     return out
@@ -35,12 +45,14 @@ def quat_to_mat(q: np.ndarray) -> np.ndarray:
 
 
 def mat_to_quat(mat: np.ndarray) -> np.ndarray:
+    """Unit quaternion of a (3, 3) rotation matrix."""
     out = np.empty(4)
     mujoco.mju_mat2Quat(out, np.ascontiguousarray(mat, float).reshape(9))
     return out
 
 
 def rotvec_to_quat(v: np.ndarray) -> np.ndarray:
+    """Unit quaternion of a rotation vector (rad)."""
     v = np.asarray(v, float)
     angle = float(np.linalg.norm(v))
     if angle < 1e-12:
@@ -50,28 +62,11 @@ def rotvec_to_quat(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion."""
-    q = np.asarray(q, float)
-    if q[0] < 0:
-        q = -q
-    s = float(np.linalg.norm(q[1:]))
-    if s < 1e-12:
-        return np.zeros(3)
-    angle = 2.0 * np.arctan2(s, q[0])
-    return q[1:] / s * angle
-
-
 def quat_error_local(q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Rotation vector r, in the frame of ``q``, with q * exp(r) = q_target."""
     out = np.empty(3)
     mujoco.mju_subQuat(out, np.asarray(q_target, float), np.asarray(q, float))
     return out
-
-
-def yaw_quat(angle: float) -> np.ndarray:
-    """Rotation by ``angle`` rad about z."""
-    return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
 def compose_tool_delta(
@@ -96,3 +91,39 @@ def tool_delta_between(
     dp = rot_a.T @ (np.asarray(pos_b, float) - np.asarray(pos_a, float))
     dr = quat_error_local(quat_b, quat_a)
     return np.concatenate([dp, dr])
+
+
+# ---------------------------------------------------------------- relative poses
+def relative_pose(start: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """A (7,) pose expressed in the frame of a (7,) start pose -> (7,) float32.
+
+    Position ``R0^T (p - p0)`` in m (start tool frame) and orientation ``q0^-1 * q``
+    with its sign fixed so that w >= 0 (q and -q are the same rotation; a network should
+    see one of them). Both inputs are world-frame poses; their quaternions are
+    normalised first.
+    """
+    start = np.asarray(start, dtype=np.float64)
+    pose = np.asarray(pose, dtype=np.float64)
+    q0 = quat_normalize(start[3:])
+    pos = quat_to_mat(q0).T @ (pose[:3] - start[:3])
+    rel_q = quat_mul(quat_conj(q0), quat_normalize(pose[3:]))
+    if rel_q[0] < 0:
+        rel_q = -rel_q
+    return np.concatenate([pos, quat_normalize(rel_q)]).astype(np.float32)
+
+
+def relative_pose_series(poses: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+    """(T, 7) world poses of one episode -> (T, 7) float32 poses relative to ``start``
+    (default: the first pose)."""
+    poses = np.asarray(poses)
+    origin = poses[0] if start is None else np.asarray(start)
+    return np.stack([relative_pose(origin, p) for p in poses]).astype(np.float32)
+
+
+def previous_poses(rel: np.ndarray, t: int) -> np.ndarray:
+    """(5, 7) relative poses at steps t-1 ... t-5 of a (T, 7) series, most recent first;
+    before the start, the start."""
+    out = np.empty((N_PREV_POSES, POSE_DIM), dtype=np.float32)
+    for k in range(N_PREV_POSES):
+        out[k] = rel[max(t - 1 - k, 0)]
+    return out

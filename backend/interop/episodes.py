@@ -30,7 +30,7 @@ that pair an observation with the action taken from it (LeRobot, robomimic) use
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,10 +39,18 @@ import numpy as np
 from backend import store as st
 from backend.interop.errors import UnknownDataset
 from backend.store import values as v
-from sim.relative_pose import N_PREV_POSES, previous_poses, relative_pose_series
+from sim.contract import (
+    ACTION_DELTA_DIM,
+    ACTION_DIM,
+    MODE_INDEX,
+    MODE_VALUE,
+    N_PREV_POSES,
+    POSE_DIM,
+)
+from sim.transforms import previous_poses, relative_pose_series
 
-MODE_VALUE = {"tactile": 1.0, "visual": -1.0}
-MODE_NAME = {1: "tactile", -1: "visual"}
+#: a stored mode value (+1 / -1) back to the mode's name; 0 (no label) is not in it
+MODE_NAME = {round(value): mode for mode, value in MODE_VALUE.items()}
 
 #: episode-row fields a format carries as per-episode metadata
 META_FIELDS = (
@@ -94,14 +102,14 @@ class EpisodeData:
         return np.asarray(start if start is not None else self.measured_pose[0], dtype=np.float64)
 
     def relative_poses(self) -> np.ndarray:
-        """(T, 7) float32 measured poses relative to the start pose (``sim.relative_pose``)."""
+        """(T, 7) float32 measured poses relative to the start pose (``sim.transforms.relative_pose``)."""
         return relative_pose_series(self.measured_pose, self.start_pose())
 
     def previous_relative_poses(self) -> np.ndarray:
         """(T, 5, 7) float32: the relative poses at steps k-1 .. k-5 (the start before step 0)."""
         rel = self.relative_poses()
         return np.stack([previous_poses(rel, k) for k in range(self.length)]).reshape(
-            self.length, N_PREV_POSES, 7
+            self.length, N_PREV_POSES, POSE_DIM
         )
 
     def next_actions(self) -> np.ndarray:
@@ -111,12 +119,12 @@ class EpisodeData:
         step); column 6: the mode switch, +1 tactile / -1 visual, from step k+1's label
         (else its STS mode); the last step keeps its own.
         """
-        out = np.zeros((self.length, 7), dtype=np.float32)
+        out = np.zeros((self.length, ACTION_DIM), dtype=np.float32)
         if self.length > 1:
-            out[:-1, :6] = self.action[1:, :6]
+            out[:-1, :ACTION_DELTA_DIM] = self.action[1:, :ACTION_DELTA_DIM]
         mode = np.where(self.mode_label != 0, self.mode_label, self.sts_mode)
-        out[:-1, 6] = mode[1:]
-        out[-1, 6] = mode[-1]
+        out[:-1, MODE_INDEX] = mode[1:]
+        out[-1, MODE_INDEX] = mode[-1]
         return out
 
 
@@ -181,11 +189,6 @@ def dataset_episodes(store: st.Store, name: str) -> list[int]:
     if not ids:
         raise st.InvalidValue("dataset", f"{name!r} holds no usable episodes (all deleted)")
     return ids
-
-
-def iter_dataset(store: st.Store, ids: list[int]) -> Iterator[EpisodeData]:
-    for episode_id in ids:
-        yield read_episode(store, episode_id)
 
 
 def write_episode(

@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from backend import store as st
-from sim.relative_pose import previous_poses, relative_pose_series
-from sim.transforms import tool_delta_between
+from sim.transforms import previous_poses, relative_pose_series, tool_delta_between
 
 
 def xyzw(pose: list[float]) -> np.ndarray:

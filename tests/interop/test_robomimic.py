@@ -13,7 +13,7 @@ from interop_helpers import frames
 from backend import store as st
 from backend.interop.errors import OutputExists, UnknownDataset
 from backend.interop.robomimic import export_robomimic
-from sim.relative_pose import relative_pose
+from sim.transforms import relative_pose
 
 MODE = {"tactile": 1.0, "visual": -1.0}
 

@@ -10,8 +10,9 @@ from models.dataset import build_dataset
 from models.episodes import EpisodeRecord
 from models.errors import DatasetError
 from models.observations import ALL_KEYS
-from models.poses import PoseHistory, relative_pose
+from models.poses import PoseHistory
 from models.synthetic import make_episodes
+from sim.transforms import relative_pose
 
 
 def test_samples_hold_actions_mode_labels_and_relative_poses():
