@@ -9,7 +9,7 @@ observation set, profile, seed, calibration of the dataset, checkpoint path, met
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,11 +17,9 @@ from backend import store as st
 from backend.datadir import resolve_inside
 from backend.store import models as store_models
 from backend.store.records import Model
-from models.dataset import build_dataset
-from models.episodes import EpisodeRecord
-from models.errors import CheckpointError, TrainingCancelled
+from models.errors import CheckpointError
 from models.request import TrainRequest
-from models.store_data import dataset_info, iter_episodes
+from models.store_data import load_store_dataset
 from models.trainer import Progress, Trainer, TrainResult
 
 log = logging.getLogger(__name__)
@@ -66,15 +64,6 @@ def latest_checkpoint(base: Path) -> Path | None:
     return found[-1] if found else None
 
 
-def _stoppable(
-    episodes: Iterator[EpisodeRecord], should_stop: Callable[[], bool] | None
-) -> Iterator[EpisodeRecord]:
-    for ep in episodes:
-        if should_stop is not None and should_stop():
-            raise TrainingCancelled("cancelled while loading the dataset")
-        yield ep
-
-
 def train_from_store(
     store: st.Store,
     data_dir: Path,
@@ -88,13 +77,13 @@ def train_from_store(
     Raises DatasetError, CheckpointError, RequestError or TrainingCancelled (after saving).
     """
     profile = request.training_profile()
-    info = dataset_info(store, request.dataset)
-    data = build_dataset(
-        _stoppable(iter_episodes(store, info.episode_ids, request.observations), should_stop),
+    data, info = load_store_dataset(
+        store,
+        request.dataset,
         request.observations,
-        image_size=(profile.image_width, profile.image_height),
+        (profile.image_width, profile.image_height),
         max_episodes=request.max_episodes,
-        name=f"dataset {request.dataset!r}",
+        should_stop=should_stop,
     )
     base = run_dir(data_dir, request, job_id)
     source = None

@@ -13,7 +13,7 @@ operator's label on replays), else its ``sts_mode``.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,7 +23,7 @@ from backend import store as st
 from backend.store import datasets as store_datasets
 from models.dataset import SampleDataset, build_dataset
 from models.episodes import EpisodeRecord, StepRecord
-from models.errors import DatasetError
+from models.errors import DatasetError, TrainingCancelled
 from models.observations import IMAGE_KEYS, STS_RGB, WRIST_RGB, validate_keys
 from sim.contract import ACTION_DELTA_DIM, MODE_VALUE
 
@@ -114,8 +114,13 @@ def load_store_dataset(
     observations: tuple[str, ...],
     image_size: tuple[int, int],
     max_episodes: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> tuple[SampleDataset, StoreDatasetInfo]:
-    """Cache the samples of store dataset ``name``; DatasetError if none are usable."""
+    """Cache the samples of store dataset ``name``; DatasetError if none are usable.
+
+    ``should_stop`` is asked before each episode is read; True raises TrainingCancelled
+    (loading a large dataset takes a while, and a cancelled job should not wait for it).
+    """
     observations = validate_keys(observations)
     info = dataset_info(store, name)
     if not info.episode_ids:
@@ -123,10 +128,19 @@ def load_store_dataset(
             f"dataset {name!r} holds no usable episodes (all deleted); make a new dataset"
         )
     data = build_dataset(
-        iter_episodes(store, info.episode_ids, observations),
+        _stoppable(iter_episodes(store, info.episode_ids, observations), should_stop),
         observations,
         image_size=image_size,
         max_episodes=max_episodes,
         name=f"dataset {name!r}",
     )
     return data, info
+
+
+def _stoppable(
+    episodes: Iterator[EpisodeRecord], should_stop: Callable[[], bool] | None
+) -> Iterator[EpisodeRecord]:
+    for ep in episodes:
+        if should_stop is not None and should_stop():
+            raise TrainingCancelled("cancelled while loading the dataset")
+        yield ep
