@@ -32,6 +32,18 @@ def quat_conj(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def wxyz_from_xyzw(q: np.ndarray) -> np.ndarray:
+    """A quaternion in (x, y, z, w) order (SciPy, Polymetis, libfranka) in ours, wxyz."""
+    a = np.asarray(q, float)
+    return np.array([a[3], a[0], a[1], a[2]])
+
+
+def xyzw_from_wxyz(q: np.ndarray) -> np.ndarray:
+    """Our wxyz quaternion in (x, y, z, w) order, for drivers that take that."""
+    a = np.asarray(q, float)
+    return np.array([a[1], a[2], a[3], a[0]])
+
+
 def quat_normalize(q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, float)
     return q / np.linalg.norm(q)

@@ -45,6 +45,7 @@ from backend.interop.importing import (
     store_incoming,
 )
 from backend.interop.safe_pickle import load_plain
+from sim.transforms import wxyz_from_xyzw
 
 FORMAT = "tactile-il"
 PARAMETERS = "dataset_parameters.json"
@@ -109,7 +110,7 @@ def _image(value: Any, what: str, where: str) -> np.ndarray:
 
 
 def _pose_wxyz(pose: np.ndarray, order: QuatOrder) -> np.ndarray:
-    q = pose[3:] if order == "wxyz" else pose[[6, 3, 4, 5]]
+    q = pose[3:] if order == "wxyz" else wxyz_from_xyzw(pose[3:])
     norm = float(np.linalg.norm(q))
     if not 0.99 < norm < 1.01:
         raise ValueError(f"quaternion {pose[3:].tolist()} is not unit length (norm {norm:.3g})")

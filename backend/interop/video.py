@@ -16,7 +16,7 @@ choose ``h264-lossless`` when the STS frames must stay exact.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -89,15 +89,6 @@ def video_info(path: Path) -> dict[str, Any]:
             "fps": float(stream.average_rate or stream.guessed_rate or 0),
             "frames": int(frames),
         }
-
-
-def decode_all(path: Path) -> Iterator[np.ndarray]:
-    """Every frame of the file in order, as (H, W, 3) uint8 RGB."""
-    with av.open(str(path)) as container:
-        stream = container.streams.video[0]
-        stream.thread_count = 1
-        for frame in container.decode(stream):
-            yield frame.to_ndarray(format="rgb24")
 
 
 def read_range(path: Path, start: int, stop: int, fps: int) -> np.ndarray:

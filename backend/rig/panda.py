@@ -58,7 +58,7 @@ from backend.rig.robot import (
     RobotState,
 )
 from sim.contract import StsMode
-from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
+from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat, xyzw_from_wxyz
 
 log = logging.getLogger(__name__)
 
@@ -83,10 +83,6 @@ def _from_colmajor(values: Any) -> np.ndarray:
 
 def _to_colmajor(mat: np.ndarray) -> list[float]:
     return [float(x) for x in np.asarray(mat, float).T.reshape(16)]
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
 
 
 def import_driver(module: str) -> ModuleType:
@@ -219,7 +215,7 @@ class PandaRobot(RobotBackend):
 
     def _send(self) -> None:
         if self._ctrl is not None:
-            self._ctrl.set_control(self._dpos, _xyzw(self._dquat), self._q_null)
+            self._ctrl.set_control(self._dpos, xyzw_from_wxyz(self._dquat), self._q_null)
 
     def set_freedrive(self, on: bool) -> None:
         panda = self._p()

@@ -27,7 +27,14 @@ from backend.rig.cameras import CameraError, CameraSet
 from backend.rig.rigfile import DESIGN_STIFFNESS, CameraSpec
 from backend.rig.robot import NotConnectedError, RobotBackend, RobotError, RobotState
 from sim.contract import CAMERAS, IMAGE_HEIGHT, IMAGE_WIDTH, StsMode
-from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
+from sim.transforms import (
+    compose_tool_delta,
+    quat_conj,
+    quat_mul,
+    quat_to_mat,
+    wxyz_from_xyzw,
+    xyzw_from_wxyz,
+)
 
 log = logging.getLogger(__name__)
 
@@ -68,15 +75,6 @@ def camera_specs(config: PolymetisConfig) -> dict[str, CameraSpec]:
         source = src if isinstance(src, int) or src.startswith("/dev/") else Path(src)
         specs[name] = CameraSpec(name, source, *config.image_size)
     return specs
-
-
-def _wxyz(xyzw: Any) -> np.ndarray:
-    a = np.asarray(xyzw, float)
-    return np.array([a[3], a[0], a[1], a[2]])
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
 
 
 class PolymetisRobot(RobotBackend):
@@ -143,7 +141,7 @@ class PolymetisRobot(RobotBackend):
 
     def _measured(self) -> tuple[np.ndarray, np.ndarray]:
         pos, quat = self._r().get_ee_pose()
-        return self._tool_from_flange(np.asarray(pos, float), _wxyz(quat))
+        return self._tool_from_flange(np.asarray(pos, float), wxyz_from_xyzw(quat))
 
     # ------------------------------------------------------------ commands
     def _impedance(self, stiff: bool) -> None:
@@ -182,7 +180,7 @@ class PolymetisRobot(RobotBackend):
         fpos, fquat = self._flange_from_tool(self._dpos, self._dquat)
         t = self._torch
         self._r().update_desired_ee_pose(
-            position=t.tensor(fpos), orientation=t.tensor(_xyzw(fquat))
+            position=t.tensor(fpos), orientation=t.tensor(xyzw_from_wxyz(fquat))
         )
 
     def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:

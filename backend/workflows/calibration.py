@@ -18,7 +18,6 @@ from typing import Literal
 import numpy as np
 
 AXES = ("x", "y", "z", "tz")
-AxisName = Literal["x", "y", "z", "tz"]
 #: Minimum samples per axis for a fit.
 MIN_POINTS = 10
 

@@ -4,8 +4,10 @@ round trip of everything but the frames (which come back through the video codec
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from pathlib import Path
 
+import av
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -18,7 +20,16 @@ from backend.interop.errors import NotTheFormat, OutputExists, UnknownDataset
 from backend.interop.lerobot_export import export_lerobot
 from backend.interop.lerobot_import import import_lerobot
 from backend.interop.stats import STAT_NAMES
-from backend.interop.video import decode_all, psnr, video_info
+from backend.interop.video import psnr, video_info
+
+
+def decode_all(path: Path) -> Iterator[np.ndarray]:
+    """Every frame of the file in order, as (H, W, 3) uint8 RGB (PyAV, no seeking)."""
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        stream.thread_count = 1
+        for frame in container.decode(stream):
+            yield frame.to_ndarray(format="rgb24")
 
 
 @pytest.fixture(scope="module")
