@@ -10,6 +10,7 @@ exactly; frames come back through the video codec (lossy).
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -101,7 +102,7 @@ def parse_lerobot(root: Path) -> tuple[dict[str, Any], list[Incoming]]:
             raise _fail(
                 root, f"episode {e} has {len(rows)} frames in data/, length says {row['length']}"
             )
-        videos = {}
+        videos: dict[str, tuple[Path, int, int]] = {}
         for camera in cameras:
             key = L.video_key(camera)
             path = root / L.VIDEO_PATH.format(
@@ -168,7 +169,9 @@ def parse_lerobot(root: Path) -> tuple[dict[str, Any], list[Incoming]]:
     return info, items
 
 
-def _loader(data: pa.Table, rows: np.ndarray, videos: dict[str, tuple[Path, int, int]], fps: int):
+def _loader(
+    data: pa.Table, rows: np.ndarray, videos: Mapping[str, tuple[Path, int, int]], fps: int
+):
     def load() -> EpisodeData:
         f = {name: _col(data, name, rows, L.FEATURES[name].shape) for name in L.STUDIO_FEATURES}
         truth = [json.loads(g) if g else None for g in f["studio.ground_truth"]]

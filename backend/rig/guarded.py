@@ -17,8 +17,7 @@ from backend.rig.errors import SafetyError
 from backend.rig.robot import RobotBackend, RobotState
 from backend.rig.safety import SafetyLimits
 from backend.rig.tactile import TactileChannel
-
-STS_MODES = ("visual", "tactile")
+from sim.contract import STS_MODES
 
 
 class GuardedRobot:
@@ -121,7 +120,7 @@ class GuardedRobot:
     def set_sts_mode(self, mode: str) -> None:
         if mode not in STS_MODES:
             raise SafetyError(f"STS mode {mode!r} is not valid; valid: {', '.join(STS_MODES)}")
-        self.backend.set_sts_mode(mode)  # type: ignore[arg-type]
+        self.backend.set_sts_mode(mode)
 
     def hold(self) -> None:
         """Stop motion: freedrive off (the arm holds where it is), hand let go."""

@@ -51,8 +51,9 @@ from backend.rig.cameras import CameraSet
 from backend.rig.errors import LedError, NotConnectedError, NotSupportedError, RobotError
 from backend.rig.led import LedSwitch, make_led_switch
 from backend.rig.rigfile import CALIBRATION, RigFile
-from backend.rig.robot import RobotBackend, RobotState, StsMode
-from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
+from backend.rig.robot import RobotBackend, RobotState
+from sim.contract import StsMode
+from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat, xyzw_from_wxyz
 
 log = logging.getLogger(__name__)
 
@@ -77,10 +78,6 @@ def _from_colmajor(values: Any) -> np.ndarray:
 
 def _to_colmajor(mat: np.ndarray) -> list[float]:
     return [float(x) for x in np.asarray(mat, float).T.reshape(16)]
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
 
 
 def import_driver(module: str) -> ModuleType:
@@ -213,7 +210,7 @@ class PandaRobot(RobotBackend):
 
     def _send(self) -> None:
         if self._ctrl is not None:
-            self._ctrl.set_control(self._dpos, _xyzw(self._dquat), self._q_null)
+            self._ctrl.set_control(self._dpos, xyzw_from_wxyz(self._dquat), self._q_null)
 
     def set_freedrive(self, on: bool) -> None:
         panda = self._p()

@@ -26,8 +26,16 @@ import numpy as np
 from backend.rig.cameras import CameraSet
 from backend.rig.errors import CameraError, NotConnectedError, RobotError
 from backend.rig.rigfile import DESIGN_STIFFNESS, CameraSpec
-from backend.rig.robot import RobotBackend, RobotState, StsMode
-from sim.transforms import compose_tool_delta, quat_conj, quat_mul, quat_to_mat
+from backend.rig.robot import RobotBackend, RobotState
+from sim.contract import CAMERAS, IMAGE_HEIGHT, IMAGE_WIDTH, StsMode
+from sim.transforms import (
+    compose_tool_delta,
+    quat_conj,
+    quat_mul,
+    quat_to_mat,
+    wxyz_from_xyzw,
+    xyzw_from_wxyz,
+)
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +60,7 @@ class PolymetisConfig:
     tool_offset_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     wrist_camera: int | str | None = None
     sts_camera: int | str | None = None
-    image_size: tuple[int, int] = (212, 120)  # width, height delivered to the rig
+    image_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT)  # width, height delivered to the rig
     task_start_joints: dict[str, tuple[float, ...]] | None = None
     sts_switch: Callable[[str], None] | None = None
 
@@ -60,23 +68,14 @@ class PolymetisConfig:
 def camera_specs(config: PolymetisConfig) -> dict[str, CameraSpec]:
     """The configured cameras: an int is a device index, ``/dev/...`` a V4L2 path,
     anything else a video file."""
-    specs = {}
-    for name in ("wrist", "sts"):
+    specs: dict[str, CameraSpec] = {}
+    for name in CAMERAS:
         src = getattr(config, f"{name}_camera")
         if src is None:
             continue
         source = src if isinstance(src, int) or src.startswith("/dev/") else Path(src)
         specs[name] = CameraSpec(name, source, *config.image_size)
     return specs
-
-
-def _wxyz(xyzw: Any) -> np.ndarray:
-    a = np.asarray(xyzw, float)
-    return np.array([a[3], a[0], a[1], a[2]])
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    return np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
 
 
 class PolymetisRobot(RobotBackend):
@@ -143,7 +142,7 @@ class PolymetisRobot(RobotBackend):
 
     def _measured(self) -> tuple[np.ndarray, np.ndarray]:
         pos, quat = self._r().get_ee_pose()
-        return self._tool_from_flange(np.asarray(pos, float), _wxyz(quat))
+        return self._tool_from_flange(np.asarray(pos, float), wxyz_from_xyzw(quat))
 
     # ------------------------------------------------------------ commands
     def _impedance(self, stiff: bool) -> None:
@@ -182,7 +181,7 @@ class PolymetisRobot(RobotBackend):
         fpos, fquat = self._flange_from_tool(self._dpos, self._dquat)
         t = self._torch
         self._r().update_desired_ee_pose(
-            position=t.tensor(fpos), orientation=t.tensor(_xyzw(fquat))
+            position=t.tensor(fpos), orientation=t.tensor(xyzw_from_wxyz(fquat))
         )
 
     def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:

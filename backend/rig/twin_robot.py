@@ -7,7 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from backend.rig.errors import NotConnectedError
-from backend.rig.robot import RobotBackend, RobotState, StsMode
+from backend.rig.robot import RobotBackend, RobotState
+from sim.contract import StsMode
 
 if TYPE_CHECKING:
     from sim.twin import Twin

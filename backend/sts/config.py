@@ -19,6 +19,7 @@ from typing import Any
 
 from backend.sts.errors import FrameFormatError
 from sim.configs import ConfigError
+from sim.contract import IMAGE_HEIGHT, IMAGE_WIDTH
 
 Homography = tuple[
     tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
@@ -61,8 +62,8 @@ class StsConfig:
     """
 
     name: str = "sim"
-    image_width: int = 212
-    image_height: int = 120
+    image_width: int = IMAGE_WIDTH
+    image_height: int = IMAGE_HEIGHT
     resize: bool = False
     homography: Homography | None = None
     border_px: int = 10

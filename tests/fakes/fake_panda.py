@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from backend.rig.errors import NotConnectedError, RobotError
-from backend.rig.robot import RobotBackend, RobotState, StsMode
+from backend.rig.robot import RobotBackend, RobotState
+from sim.contract import StsMode
 from sim.tasks import TASKS, get_task
 from sim.transforms import compose_tool_delta
 from tests.fakes.sts_images import FakeSts
