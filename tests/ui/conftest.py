@@ -62,9 +62,13 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture(scope="session")
+# Module scope, not session: a fresh studio and browser per test file, so what one file
+# leaves behind (viser sessions, renderer processes, jobs, a wedged page) cannot slow or
+# stall the next. A full run at session scope was seen at a load average of 70-80 with
+# five renderers busy while the lease tests, 83 s on their own, ran for over 15 minutes.
+@pytest.fixture(scope="module")
 def ui_studio(tmp_path_factory):
-    """(studio, ui service) started once for the browser tests."""
+    """(studio, ui service) started once per browser test file."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from backend.assembly import Studio, StudioSettings
     from backend.rig.rig import RigConfig
@@ -87,7 +91,7 @@ def ui_studio(tmp_path_factory):
     studio.stop()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def chromium():
     from playwright.sync_api import sync_playwright
 
