@@ -1,7 +1,7 @@
 """The contact bench: a fixed object in front of the twin's STS finger, pressed under impedance.
 
 The twin's scene gets one extra fixed geom (a sphere like the glass knob, or a flat
-plate) just beyond the membrane of the arm's start pose (``sim.twin.Q_SEED``); the
+plate) just beyond the membrane of the arm's start pose (``sim.start_pose.Q_SEED``); the
 arm is :class:`sim.twin.Twin` with its Cartesian impedance controller, moved by
 setting the carrot at tool-frame offsets from the start pose. Used by the sensor
 benchmark, the scripted sweeps and the tests: at rest the contact wrench equals K e.
@@ -16,8 +16,9 @@ import mujoco
 import numpy as np
 
 from sim import scene
+from sim.start_pose import Q_SEED
 from sim.transforms import compose_tool_delta
-from sim.twin import Q_SEED, Twin, TwinConfig
+from sim.twin import Twin, TwinConfig
 
 ObjectKind = Literal["sphere", "plate"]
 OBJECT_GEOM = "calibration_object"

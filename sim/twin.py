@@ -14,6 +14,11 @@ state and solver warm-start, doors and hinge locks, controller, hand, the STS's 
 history and image noise) depends only on the task and the seed, never on what ran
 before. Entry points that step, reset or draw raise :class:`sim.errors.TwinFailure`
 when the twin itself fails (also when MuJoCo finds the physics diverged and resets it).
+
+Its parts live beside it: the start-posture search (:mod:`sim.start_pose`), the
+teacher's hand on the wrist (:mod:`sim.hand`), the contact wrench on the membrane
+(:mod:`sim.contact`), the doors and their springs (:mod:`sim.cabinet`), the controller
+(:mod:`sim.controller`) and the STS camera (:mod:`sim.sts`).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ import numpy as np
 
 from sim import scene
 from sim.cabinet import DOORS, DoorModel, HingeSpring
+from sim.contact import membrane_wrench
 from sim.contract import (
     ACTION_DELTA_DIM,
     CONTROL_HZ,
@@ -39,29 +45,16 @@ from sim.contract import (
     cap_tool_delta,
 )
 from sim.controller import FREEDRIVE, STIFF, ImpedanceController, ImpedanceGains
-from sim.errors import ActionError, IKError, TwinFailure, twin_call
+from sim.errors import ActionError, TwinFailure, twin_call
+from sim.hand import HandGains, HandSpring
 from sim.ik import solve_ik
-from sim.tasks import (
-    OPEN_ANGLE,
-    TaskSpec,
-    get_task,
-    nominal_start,
-    randomise_start,
-    tool_quat_for_press,
-)
-from sim.transforms import (
-    compose_tool_delta,
-    mat_to_quat,
-    quat_error_local,
-    quat_normalize,
-    quat_to_mat,
-)
+from sim.start_pose import Q_SEED, nominal_joints
+from sim.tasks import TaskSpec, get_task, nominal_start, randomise_start, tool_quat_for_press
+from sim.transforms import compose_tool_delta, mat_to_quat, quat_to_mat
 
 log = logging.getLogger(__name__)
 
-#: Joint configuration the IK starts from (elbow up, wrist turned so the finger
-#: points sideways at the doors).
-Q_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+__all__ = ["Twin", "TwinConfig"]
 
 
 @dataclass(frozen=True)
@@ -140,9 +133,16 @@ class Twin:
         self.task: TaskSpec | None = None
         self.seed: int | None = None
         self.step_count = 0
-        self._hand_wrench = np.zeros(6)
-        self._hand_idle = False
-        self._hand_target: tuple[np.ndarray, np.ndarray] | None = None
+        self.hand = HandSpring(
+            self.hand_body,
+            self.tool_site,
+            HandGains(
+                config.hand_stiffness,
+                config.hand_damping,
+                config.hand_rot_stiffness,
+                config.hand_rot_damping,
+            ),
+        )
         self._max_closing = {k: 0.0 for k in DOORS}
         self._renderer: mujoco.Renderer | None = None
         self._sts = None
@@ -173,41 +173,9 @@ class Twin:
             self.doors.set_angle(key, spec.door_start if key == spec.door else 0.0)
 
     def _nominal_joints(self, spec: TaskSpec, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        """IK of the task's nominal start pose, cached per task: of a few deterministic
-        restarts, the solution that keeps the widest margin to the joint limits both at
-        the start and where the task ends (the handle at the door's goal angle), so the
-        motion between them does not run the wrist into a limit."""
+        """:func:`sim.start_pose.nominal_joints`, cached per task (it is deterministic)."""
         if spec.name not in self._nominal_cache:
-            lo, hi = self.model.jnt_range[:7, 0], self.model.jnt_range[:7, 1]
-            goal = OPEN_ANGLE + 0.1 if spec.goal == "open" else 0.0
-            path = [
-                self.doors.contact_point(spec.door, a)
-                for a in np.linspace(spec.door_start, goal, 5)[1:]
-            ]
-            rng = np.random.default_rng(0)
-            best, best_margin = None, -np.inf
-            for k in range(12):
-                seed_q = Q_SEED if k == 0 else Q_SEED + rng.uniform(-1.0, 1.0, 7)
-                try:
-                    q = solve_ik(self.model, pos, quat, seed_q)
-                except IKError:
-                    continue
-                margin = float(np.min(np.minimum(q - lo, hi - q)))
-                q_path = q
-                for point, press in path:  # follow the handle to the goal angle
-                    try:
-                        q_path = solve_ik(
-                            self.model, point, tool_quat_for_press(press), q_path, iters=400
-                        )
-                    except IKError:
-                        margin -= 1.0  # unreachable on the way: a poor start posture
-                        break
-                    margin = min(margin, float(np.min(np.minimum(q_path - lo, hi - q_path))))
-                if margin > best_margin:
-                    best, best_margin = q, margin
-            if best is None:
-                raise IKError(f"nominal start pose of {spec.name} is not reachable")
-            self._nominal_cache[spec.name] = best
+            self._nominal_cache[spec.name] = nominal_joints(self.model, self.doors, spec, pos, quat)
         return self._nominal_cache[spec.name]
 
     @twin_call
@@ -264,9 +232,7 @@ class Twin:
         self.controller.desired_quat[:] = quat
         self.controller.null_target[:] = q
         self.set_freedrive(False)
-        self._hand_wrench[:] = 0.0
-        self._hand_target = None
-        self._hand_idle = False
+        self.hand.clear()
         for k in self._max_closing:  # the last episode's slam must not show in this one
             self._max_closing[k] = 0.0
         self.step_count = 0
@@ -292,27 +258,12 @@ class Twin:
 
     def set_hand_force(self, force: np.ndarray, torque: np.ndarray | None = None) -> None:
         """A constant push on the wrist (hand body): force (3,) N and torque (3,) Nm, world."""
-        w = np.concatenate(
-            [np.asarray(force, float), np.zeros(3) if torque is None else np.asarray(torque, float)]
-        )
-        if w.shape != (6,) or not np.all(np.isfinite(w)):
-            raise ActionError("hand force must be 3 finite values in N (and torque 3 in Nm)")
-        self._hand_wrench[:] = w
-        self._hand_idle = False
+        self.hand.set_force(force, torque)
 
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """A hand holding the wrist and pulling the tool toward ``pos`` (m, world) and
         ``quat`` through a spring-damper (TwinConfig.hand_*); None lets go."""
-        if pos is None:
-            self._hand_target = None
-            self._hand_idle = False  # clear the last spring force on the next step
-            return
-        p = np.asarray(pos, float)
-        q = self.tool_pose()[1] if quat is None else quat_normalize(np.asarray(quat, float))
-        if p.shape != (3,) or not np.all(np.isfinite(p)) or not np.all(np.isfinite(q)):
-            raise ActionError("hand target must be a finite position (3,) in m and quaternion (4,)")
-        self._hand_target = (p, q)
-        self._hand_idle = False
+        self.hand.set_target(pos, quat, self.tool_pose()[1])
 
     def set_desired_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Set the carrot (tool frame pose, world). Refuses non-finite input; the arm holds."""
@@ -400,32 +351,11 @@ class Twin:
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
         self.doors.apply_springs()
-        self._apply_hand()
+        self.hand.apply(m, d)
         if self._physics_count % self.control_every == 0:
             np.copyto(self._ctrl, self.controller.compute())
         self._physics_count += 1
         mujoco.mj_step2(m, d)
-
-    def _apply_hand(self) -> None:
-        xfrc = self.data.xfrc_applied[self.hand_body]
-        if self._hand_target is None:
-            if self._hand_idle:
-                return
-            xfrc[:] = self._hand_wrench
-            self._hand_idle = not self._hand_wrench.any()
-            return
-        xfrc[:] = self._hand_wrench
-        c = self.config
-        pos, quat = self.tool_pose()
-        vel = np.zeros(6)
-        mujoco.mj_objectVelocity(
-            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.tool_site, vel, 0
-        )
-        target_pos, target_quat = self._hand_target
-        rot = self.data.site_xmat[self.tool_site].reshape(3, 3)
-        err_rot = rot @ quat_error_local(target_quat, quat)
-        xfrc[:3] += c.hand_stiffness * (target_pos - pos) - c.hand_damping * vel[3:]
-        xfrc[3:] += c.hand_rot_stiffness * err_rot - c.hand_rot_damping * vel[:3]
 
     # ----------------------------------------------------------------- state
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -448,31 +378,9 @@ class Twin:
     def contact_wrench(self, geoms: set[int] | None = None) -> tuple[bool, np.ndarray]:
         """(in contact, (6,) wrench) exerted on the STS membrane by the environment
         (or by ``geoms`` only), in the tool frame: force N, torque Nm about the tool origin."""
-        m, d = self.model, self.data
-        rot = d.site_xmat[self.tool_site].reshape(3, 3)
-        origin = d.site_xpos[self.tool_site]
-        force = np.zeros(3)
-        torque = np.zeros(3)
-        touching = False
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if self.membrane not in (g1, g2):
-                continue
-            other = g2 if g1 == self.membrane else g1
-            if other in self._robot_geoms or (geoms is not None and other not in geoms):
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            frame = con.frame.reshape(3, 3)
-            # force on geom2 is +frame^T f; the membrane gets its own sign
-            sign = 1.0 if g2 == self.membrane else -1.0
-            fw = sign * (frame.T @ f6[:3])
-            tw = sign * (frame.T @ f6[3:])
-            force += fw
-            torque += np.cross(con.pos - origin, fw) + tw
-            touching = touching or f6[0] > 1e-6
-        return touching, np.concatenate([rot.T @ force, rot.T @ torque])
+        return membrane_wrench(
+            self.model, self.data, self.tool_site, self.membrane, self._robot_geoms, geoms
+        )
 
     @twin_call
     def ground_truth(self) -> dict:

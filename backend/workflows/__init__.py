@@ -2,8 +2,8 @@
 
 - :mod:`.session`: a robot plus the STS pipeline, stepped together, and a recorder;
 - :mod:`.teach`: kinesthetic demos (freedrive, tactile, recording past a threshold);
-- :mod:`.calibration`: the per-axis fits F~ = A e + b and their inverse;
-- :mod:`.calibrate`: the autonomous calibration run;
+- :mod:`.calibration_fit`: the per-axis fits F~ = A e + b and their inverse;
+- :mod:`.calibration_run`: the autonomous calibration run;
 - :mod:`.force_matching`: replay poses x_rep = x_raw (+) A^-1 (F~_raw - b);
 - :mod:`.replay`: replays with mode-switch labels, and dataset variants;
 - :mod:`.experiment`: ``sts-studio experiment replay-fm``;

@@ -85,7 +85,7 @@ class CalibrateConfig(CalibrateRequest):
 
 
 def run_calibrate(cfg: CalibrateConfig) -> int:
-    from backend.workflows.calibration import CalibrationRefused
+    from backend.workflows.calibration_fit import CalibrationRefused
     from backend.workflows.headless import EpisodeFailed
     from backend.workflows.service import calibrate
 

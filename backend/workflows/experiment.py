@@ -63,7 +63,7 @@ def measure(cfg: ReplayFmConfig, physics: dict[str, float] | None = None, calibr
     ``calibration``: a CalibrationRun to reuse instead of calibrating (the result's
     ``calibration_run`` is the one used)."""
     from backend import store as st
-    from backend.workflows.calibrate import calibration_program, store_calibration
+    from backend.workflows.calibration_run import calibration_program, store_calibration
     from backend.workflows.headless import HeadlessRig
     from backend.workflows.replay import RawDemo
     from backend.workflows.service import (

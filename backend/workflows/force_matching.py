@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from backend.workflows.calibration import Calibration
+from backend.workflows.calibration_fit import Calibration
 from sim.transforms import compose_tool_delta
 
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2, "tz": 3}

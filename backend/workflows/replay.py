@@ -26,7 +26,7 @@ from typing import Literal
 
 import numpy as np
 
-from backend.workflows.calibration import Calibration
+from backend.workflows.calibration_fit import Calibration
 from backend.workflows.force_matching import matched_poses
 from backend.workflows.headless import pose7, wrench4
 from sim.tasks import EpisodeJudge, get_task

@@ -31,10 +31,10 @@ log = logging.getLogger(__name__)
 
 # ---------------------------------------------------------------- look-ups
 def matching_calibration(store: st.Store, force_matching: bool) -> tuple[Any, int | None]:
-    """(fitted :class:`backend.workflows.calibration.Calibration`, its id) of the active
+    """(fitted :class:`backend.workflows.calibration_fit.Calibration`, its id) of the active
     calibration when ``force_matching``, else (None, None);
     :class:`backend.store.NoActiveCalibration` when force matching has none to use."""
-    from backend.workflows.calibration import Calibration
+    from backend.workflows.calibration_fit import Calibration
 
     if not force_matching:
         return None, None
@@ -148,7 +148,7 @@ def scripted_demo_program(robot, ctx, request: ScriptedDemoRequest):
 def calibrate_program(robot, ctx, request: CalibrateRequest):
     """Rig program: the calibration run with the request's seed and axes; stores the fit
     (active with ``accept``) when the rig has a store. Returns (run, calibration id)."""
-    from backend.workflows.calibrate import (
+    from backend.workflows.calibration_run import (
         CalibrationRunConfig,
         calibration_program,
         store_calibration,

@@ -1,6 +1,6 @@
 """Calibrate tab: run the autonomous calibration, look at the fits, accept or reject.
 
-The run is :func:`backend.workflows.calibrate.calibration_program` (presses, shears and
+The run is :func:`backend.workflows.calibration_run.calibration_program` (presses, shears and
 twists against a fixed object) with the counts from the form; a progress bar follows it.
 When it ends, each axis's scatter-and-fit plot (PNG from the workflow) is shown with the
 fit report; **Accept** stores it as a new calibration version and makes it the active
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from backend.workflows.calibrate import (
+from backend.workflows.calibration_run import (
     MAX_PRESSES,
     MAX_SHEAR_SETS,
     MAX_TWIST_SETS,

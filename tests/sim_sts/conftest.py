@@ -65,7 +65,7 @@ def sphere_bench() -> ContactBench:
 @pytest.fixture
 def press(sphere_bench: ContactBench) -> Press:
     """The sphere bench at rest, a default sensor (shared renderer), a fresh pipeline."""
-    from sim.twin import Q_SEED
+    from sim.start_pose import Q_SEED
 
     sphere_bench.twin.reset_to_joints(Q_SEED)
     sphere_bench.move_to(np.zeros(6))
@@ -78,7 +78,7 @@ def press(sphere_bench: ContactBench) -> Press:
 @pytest.fixture
 def make_sensor(sphere_bench: ContactBench):
     """Build a sensor with config changes on the shared bench and renderer."""
-    from sim.twin import Q_SEED
+    from sim.start_pose import Q_SEED
 
     sphere_bench.twin.reset_to_joints(Q_SEED)
     sphere_bench.move_to(np.zeros(6))

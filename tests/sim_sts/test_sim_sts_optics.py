@@ -11,6 +11,7 @@ import pytest
 
 from sim.configs import ConfigError
 from sim.contact_bench import ContactBench
+from sim.start_pose import Q_SEED
 from sim.sts.config import (
     MEMBRANE_SHEAR_STIFFNESS,
     MEMBRANE_TWIST_STIFFNESS,
@@ -20,7 +21,7 @@ from sim.sts.config import (
     sts_optics_config,
 )
 from sim.sts.simulator import StsSimulator
-from sim.twin import Q_SEED, TwinConfig
+from sim.twin import TwinConfig
 from studio.cli import _set_sts_optics, main
 
 #: The default optics as main had them before the presets existed; the default config

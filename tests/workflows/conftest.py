@@ -3,7 +3,7 @@ from __future__ import annotations
 import pytest
 
 from backend import store as st
-from backend.workflows.calibrate import CalibrationRunConfig, calibration_program
+from backend.workflows.calibration_run import CalibrationRunConfig, calibration_program
 from backend.workflows.headless import HeadlessRig
 from backend.workflows.service import collect_demos
 

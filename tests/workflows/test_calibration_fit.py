@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from backend import store as st
-from backend.workflows.calibrate import store_calibration
-from backend.workflows.calibration import (
+from backend.workflows.calibration_fit import (
     AxisFit,
     Calibration,
     CalibrationRefused,
@@ -15,6 +14,7 @@ from backend.workflows.calibration import (
     fit_linear,
     fit_piecewise,
 )
+from backend.workflows.calibration_run import store_calibration
 from backend.workflows.force_matching import matched_poses, matching_offsets
 
 

@@ -6,7 +6,7 @@ a start 1-3 mm short of contact: normal presses in 1 mm steps of commanded trave
 1 degree steps to 12 degrees each way. Each step waits ``settle_steps`` control periods
 and records (e, F~) with e = desired - measured pose in the sensor (tool) frame. The
 motion is undone between trajectories. Then every axis is fitted
-(:mod:`backend.workflows.calibration`) and plotted.
+(:mod:`backend.workflows.calibration_fit`) and plotted.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from backend.workflows.calibration import Calibration, fit_calibration
+from backend.workflows.calibration_fit import Calibration, fit_calibration
 from backend.workflows.headless import wrench4
 from backend.workflows.plots import scatter_fit_png
 from sim.configs import ConfigError
@@ -101,7 +101,7 @@ def _plan_size(cfg: CalibrationRunConfig) -> int:
 def calibration_program(robot, ctx, cfg: CalibrationRunConfig = CalibrationRunConfig()):
     """Rig program: run the calibration; returns a :class:`CalibrationRun` (fitted, with
     plots). Progress goes to ``ctx.report``. Raises
-    :class:`backend.workflows.calibration.CalibrationRefused` when the data is degenerate."""
+    :class:`backend.workflows.calibration_fit.CalibrationRefused` when the data is degenerate."""
     rng = np.random.default_rng(cfg.seed)
     data: dict[str, tuple[list[float], list[float]]] = {a: ([], []) for a in ("x", "y", "z", "tz")}
     total = max(1, _plan_size(cfg))
