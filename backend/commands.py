@@ -6,6 +6,12 @@ from sim.configs import Command
 
 COMMANDS = [
     Command(
+        name="bench sensor",
+        config="backend.workflows.sensor_bench:SensorBenchConfig",
+        run="backend.workflows.sensor_bench:run",
+        help="simulated STS: visual/tactile/processing ms per frame and F~ vs K e R^2 over the calibration motions",
+    ),
+    Command(
         name="bench store",
         config="backend.workflows.store_bench:BenchStoreConfig",
         run="backend.workflows.store_bench:run",

@@ -11,9 +11,8 @@ One pipeline for the simulated sensor and real STS recordings (DESIGN.md section
 - :mod:`backend.sts.statistics`: how far the markers move, per frame and over frames;
   :mod:`backend.sts.stream`: those figures for a recorded stream, processed as the rig does;
 - :mod:`backend.sts.analyze`: ``sts-studio sts analyze``;
-- :mod:`backend.sts.sweeps`: scripted press / shear / twist sweeps of the twin's finger
-  against a fixed object (:mod:`sim.contact_bench`), processed by the pipeline;
-  :mod:`backend.sts.sensor_bench`: ``sts-studio bench sensor`` (speed and F~ fidelity).
+- ``sts-studio bench sensor`` (speed and F~ fidelity over the calibration run's own
+  motions) lives one room up, in :mod:`backend.workflows.sensor_bench`.
 
 This package file imports nothing heavy so the command table stays fast to load.
 """

@@ -11,10 +11,4 @@ COMMANDS = [
         run="backend.sts.analyze:run",
         help="run the STS pipeline over a recording (video or image folder): markers, F~, contact",
     ),
-    Command(
-        name="bench sensor",
-        config="backend.sts.sensor_bench:SensorBenchConfig",
-        run="backend.sts.sensor_bench:run",
-        help="simulated STS: visual/tactile/processing ms per frame and F~ vs K e R^2",
-    ),
 ]

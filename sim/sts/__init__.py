@@ -9,9 +9,9 @@
 - :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``.
 
 The contact bench that presses the twin's finger against a fixed sphere or plate is
-:mod:`sim.contact_bench` (it needs the whole twin, which itself uses this package);
-the scripted sweeps and ``sts-studio bench sensor`` that drive it through the STS
-pipeline live one layer up, in :mod:`backend.sts.sweeps` and :mod:`backend.sts.sensor_bench`.
+:mod:`sim.contact_bench` (it needs the whole twin, which itself uses this package).
+``sts-studio bench sensor``, which drives the finger through the STS pipeline with the
+calibration run's motions, lives two rooms up, in :mod:`backend.workflows.sensor_bench`.
 
 May import: ``sim`` only (never ``backend``, ``models`` or ``studio``).
 ``StsSimulator`` and ``StsSimConfig`` are imported lazily so that ``import sim.sts``

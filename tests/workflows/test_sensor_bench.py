@@ -21,9 +21,8 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_bench_sensor_prints_table_and_json():
     out = _cli(
-        "bench", "sensor", "--runs", "1", "--press-mm", "6", "--shear-press-mm", "8",
-        "--shear-mm", "2", "--twist-deg", "2", "--settle-frames", "2", "--visual-frames", "3",
-        "--json",
+        "bench", "sensor", "--presses", "1", "--shear-sets", "1", "--twist-sets", "1",
+        "--settle-steps", "2", "--visual-frames", "3", "--json",
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
@@ -37,8 +36,8 @@ def test_bench_sensor_prints_table_and_json():
 
 
 def test_bench_sensor_refuses_bad_options_with_exit_2():
-    out = _cli("bench", "sensor", "--runs", "0")
+    out = _cli("bench", "sensor", "--presses", "0")
     assert out.returncode == 2
-    assert "--runs must be >= 1" in out.stderr
-    out = _cli("bench", "sensor", "--obj", "cube")
-    assert out.returncode == 2 and "sphere" in out.stderr
+    assert "--presses must be 1 to 20, got 0" in out.stderr
+    out = _cli("bench", "sensor", "--twist-sets", "11")
+    assert out.returncode == 2 and "1 to 10" in out.stderr
