@@ -31,7 +31,10 @@ class HandSpring:
     """What the hand does to the wrist body ``hand_body``; :meth:`apply` once per physics
     step writes it into ``data.xfrc_applied``."""
 
-    def __init__(self, hand_body: int, tool_site: int, gains: HandGains) -> None:
+    def __init__(
+        self, data: mujoco.MjData, hand_body: int, tool_site: int, gains: HandGains
+    ) -> None:
+        self.data = data
         self.hand_body = hand_body
         self.tool_site = tool_site
         self.gains = gains
@@ -54,23 +57,25 @@ class HandSpring:
         self.wrench[:] = w
         self._idle = False
 
-    def set_target(
-        self, pos: np.ndarray | None, quat: np.ndarray | None, current_quat: np.ndarray
-    ) -> None:
-        """Pull the tool toward ``pos`` (3,) m, world, and ``quat`` (4,) wxyz (None: keep
-        ``current_quat``); ``pos`` None lets go."""
+    def set_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
+        """Pull the tool toward ``pos`` (3,) m, world, and ``quat`` (4,) wxyz (None: the
+        tool's orientation now); ``pos`` None lets go."""
         if pos is None:
             self.target = None
             self._idle = False  # clear the last spring force on the next step
             return
         p = np.asarray(pos, float)
-        q = current_quat if quat is None else quat_normalize(np.asarray(quat, float))
+        q = self._tool_quat() if quat is None else quat_normalize(np.asarray(quat, float))
         if p.shape != (3,) or not np.all(np.isfinite(p)) or not np.all(np.isfinite(q)):
             raise ActionError("hand target must be a finite position (3,) in m and quaternion (4,)")
         self.target = (p, q)
         self._idle = False
 
-    def apply(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    def _tool_quat(self) -> np.ndarray:
+        return mat_to_quat(self.data.site_xmat[self.tool_site])
+
+    def apply(self, model: mujoco.MjModel) -> None:
+        data = self.data
         xfrc = data.xfrc_applied[self.hand_body]
         if self.target is None:
             if self._idle:
@@ -85,6 +90,6 @@ class HandSpring:
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, self.tool_site, vel, 0)
         target_pos, target_quat = self.target
-        err_rot = rot @ quat_error_local(target_quat, mat_to_quat(data.site_xmat[self.tool_site]))
+        err_rot = rot @ quat_error_local(target_quat, self._tool_quat())
         xfrc[:3] += g.stiffness * (target_pos - pos) - g.damping * vel[3:]
         xfrc[3:] += g.rot_stiffness * err_rot - g.rot_damping * vel[:3]

@@ -134,6 +134,7 @@ class Twin:
         self.seed: int | None = None
         self.step_count = 0
         self.hand = HandSpring(
+            self.data,
             self.hand_body,
             self.tool_site,
             HandGains(
@@ -263,7 +264,7 @@ class Twin:
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """A hand holding the wrist and pulling the tool toward ``pos`` (m, world) and
         ``quat`` through a spring-damper (TwinConfig.hand_*); None lets go."""
-        self.hand.set_target(pos, quat, self.tool_pose()[1])
+        self.hand.set_target(pos, quat)
 
     def set_desired_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Set the carrot (tool frame pose, world). Refuses non-finite input; the arm holds."""
@@ -351,7 +352,7 @@ class Twin:
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
         self.doors.apply_springs()
-        self.hand.apply(m, d)
+        self.hand.apply(m)
         if self._physics_count % self.control_every == 0:
             np.copyto(self._ctrl, self.controller.compute())
         self._physics_count += 1

@@ -36,7 +36,6 @@ def pytest_configure(config):
 
 def pytest_runtest_logstart(nodeid, location):
     if _stall_fd:
-        os.write(_stall_fd[0], b"")  # fail here, not in the watchdog, if the fd is gone
         faulthandler.dump_traceback_later(_STALL_S, exit=True, file=_stall_fd[0])
 
 
