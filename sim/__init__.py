@@ -12,9 +12,8 @@ one MjModel/MjData under Cartesian impedance control, with :mod:`sim.start_pose`
 :mod:`sim.hand`, :mod:`sim.contact`, :mod:`sim.cabinet`, :mod:`sim.controller`,
 :mod:`sim.ik`), :mod:`sim.tasks` (the four tasks and their success checks),
 :mod:`sim.sts` (the simulated STS sensor), :mod:`sim.demonstrator` (scripted teaching),
-:mod:`sim.env` (a gym-like wrapper), :mod:`sim.contact_bench` (a fixed object in front of
-the finger), :mod:`sim.physics_domain` (the uncertain physics), :mod:`sim.fuzz` (random
-and adversarial policies against the twin), :mod:`sim.errors`.
+:mod:`sim.env` (a gym-like wrapper), :mod:`sim.physics_domain` (the uncertain physics),
+:mod:`sim.fuzz` (random and adversarial policies against the twin), :mod:`sim.errors`.
 
 World frame: z up. Tool frame: the STS membrane (site ``tool``, +z out of the
 membrane). Units: m, rad, N, Nm, s.

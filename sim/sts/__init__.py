@@ -8,8 +8,8 @@
 - :mod:`sim.sts.scene_view`: the sensor camera's MuJoCo render, membrane hidden;
 - :mod:`sim.sts.simulator`: :class:`StsSimulator`, ``render(data, mode)``.
 
-The contact bench that presses the twin's finger against a fixed sphere or plate is
-:mod:`sim.contact_bench` (it needs the whole twin, which itself uses this package).
+The contact bench that presses the twin's finger against a fixed sphere or plate, for
+this package's tests, is ``tests/sim_sts/contact_bench.py`` (it needs the whole twin).
 ``sts-studio bench sensor``, which drives the finger through the STS pipeline with the
 calibration run's motions, lives two rooms up, in :mod:`backend.workflows.sensor_bench`.
 

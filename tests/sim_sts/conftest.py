@@ -12,9 +12,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 import pytest
+from contact_bench import ContactBench
 
 from backend.sts.processor import StsProcessor
-from sim.contact_bench import ContactBench
 from sim.sts.config import StsSimConfig
 from sim.sts.simulator import StsSimulator
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from contact_bench import OBJECT_GEOM
 
 from backend.sts.markers import MarkerDetector, grid_regularity
 from backend.sts.processor import StsProcessor
 from sim.configs import ConfigError
-from sim.contact_bench import OBJECT_GEOM
 from sim.sts.config import StsSimConfig
 from sim.sts.simulator import StsSimulator
 

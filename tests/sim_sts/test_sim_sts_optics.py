@@ -8,9 +8,9 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
+from contact_bench import ContactBench
 
 from sim.configs import ConfigError
-from sim.contact_bench import ContactBench
 from sim.start_pose import Q_SEED
 from sim.sts.config import (
     MEMBRANE_SHEAR_STIFFNESS,

@@ -3,8 +3,8 @@
 The twin's scene gets one extra fixed geom (a sphere like the glass knob, or a flat
 plate) just beyond the membrane of the arm's start pose (``sim.start_pose.Q_SEED``); the
 arm is :class:`sim.twin.Twin` with its Cartesian impedance controller, moved by
-setting the carrot at tool-frame offsets from the start pose. Used by the STS model's
-tests: at rest the contact wrench equals K e.
+setting the carrot at tool-frame offsets from the start pose. A fixture of the STS
+model's tests (nothing in the packages uses it): at rest the contact wrench equals K e.
 (Not :mod:`backend.rig`, the owner of the robot: this is a fixture in the twin only.)
 """
 
