@@ -24,10 +24,13 @@ for p in (ROOT, HERE):
         sys.path.insert(0, str(p))
 
 CHROMIUM = "/usr/bin/chromium"
+# launched through a wrapper that runs it niced (see the file)
+CHROMIUM_LAUNCHER = HERE / "chromium-niced"
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
     "--disable-gpu",
+    "--disable-dev-shm-usage",
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
@@ -97,7 +100,7 @@ def chromium():
 
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM_LAUNCHER), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
 
