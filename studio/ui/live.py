@@ -104,6 +104,11 @@ class LivePanel:
                     {"label": "F~ (unscaled)"},
                     {"scale": "flag", "side": 1, "label": "contact"},
                 ),
+                # uPlot's live legend shows the value under a hovering cursor, "--"
+                # otherwise; the current values are in the line below the plot
+                legend={"live": False},
+                # room above the top tick's label (viser's default top padding is 0)
+                padding=(14, 24, 0, 0),
                 aspect=1.6,
             )
             self.values = gui.add_markdown("")
