@@ -58,6 +58,26 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     )
     ep = st.get_episode(studio.store, episode_id=episode_id)
     assert ep.notes == "finger slid off the knob" and ep.outcome == "failure"
+
+    # labels: add two, then remove one; the store and the search by label follow
+    fill(page, "Labels", "slipped, knob-wobble")
+    click(page, "Save labels")
+    wait_until(
+        lambda: (
+            sorted(st.get_episode(studio.store, episode_id=episode_id).labels)
+            == ["knob-wobble", "slipped"]
+        ),
+        10,
+        "two labels",
+    )
+    fill(page, "Labels", "slipped")
+    click(page, "Save labels")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).labels == ["slipped"],
+        10,
+        "one label left",
+    )
+    wait_text(page, "labels slipped", timeout=10)  # the episode's heading line follows
     page.get_by_text("Delete / restore / export").click()
     fill(page, "Delete reason", "bad start pose")
     click(page, "Delete (soft)")
