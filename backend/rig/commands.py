@@ -16,7 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from backend import store as st
-from backend.rig.errors import RecordingError
+from backend.rig.errors import InputNotTaken, RecordingError
 from backend.rig.programs import ProgramCore, ProgramFn, ProgramHandle
 
 
@@ -37,6 +37,11 @@ class CommandCore(ProgramCore, Protocol):
 
     def refuse_while_recording(self, what: str) -> None:
         """RecordingError naming ``what`` while an episode is recording."""
+        ...
+
+    @property
+    def running(self) -> ProgramHandle | None:
+        """The running program's handle (None when none runs)."""
         ...
 
     def start_program(
@@ -111,6 +116,41 @@ def sts_mode(core: CommandCore, client: str | None, *, mode: str) -> dict[str, A
     return {"sts_mode": mode}
 
 
+def _running(core: CommandCore, what: str) -> ProgramHandle:
+    handle = core.running
+    if handle is None:
+        raise InputNotTaken(f"no program is running to take the {what}")
+    return handle
+
+
+def mode_switch(core: CommandCore, client: str | None) -> dict[str, Any]:
+    """The operator's Mode switch during a replay with operator labels."""
+    handle = _running(core, "Mode switch")
+    handle.operator.press_switch(client)
+    return {"program": handle.name, "pending": True}
+
+
+def finish(
+    core: CommandCore, client: str | None, *, outcome: str | None = None, reason: str | None = None
+) -> dict[str, Any]:
+    """End the running teach now and keep its demo; with ``outcome``, the operator's
+    verdict on it too (what hardware has instead of the twin's automatic check)."""
+    handle = _running(core, "Finish")
+    if outcome is not None:
+        handle.operator.give_verdict(client, outcome, reason)
+    handle.operator.request_finish(client)
+    return {"program": handle.name, "finishing": True}
+
+
+def verdict(
+    core: CommandCore, client: str | None, *, outcome: str, reason: str | None = None
+) -> dict[str, Any]:
+    """The operator's success/failure verdict on the running program's episode."""
+    handle = _running(core, "verdict")
+    given = handle.operator.give_verdict(client, outcome, reason)
+    return {"program": handle.name, "verdict": given.to_dict()}
+
+
 def recover(core: CommandCore, client: str | None) -> dict[str, Any]:
     return {"recovered": core.recover()}
 
@@ -158,6 +198,9 @@ COMMANDS: dict[str, CommandSpec] = {
     "pose": CommandSpec(pose, exclusive=True, verb="set the desired pose"),
     "hand_target": CommandSpec(hand_target, verb="move the simulated hand"),
     "sts_mode": CommandSpec(sts_mode, verb="switch the STS mode"),
+    "mode_switch": CommandSpec(mode_switch, verb="press Mode switch"),
+    "finish": CommandSpec(finish, verb="finish the program"),
+    "verdict": CommandSpec(verdict, verb="give a verdict"),
     "recover": CommandSpec(recover, verb="recover from a fault"),
     "start_recording": CommandSpec(start_recording, verb="start recording"),
     "stop_recording": CommandSpec(stop_recording, verb="stop recording"),

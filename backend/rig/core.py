@@ -244,6 +244,10 @@ class RigCore:
         ep = self.recorder.open
         return None if ep is None else ep.to_dict()
 
+    @property
+    def running(self) -> ProgramHandle | None:
+        return None if self.program is None else self.program.handle
+
     def program_info(self) -> dict[str, Any] | None:
         return None if self.program is None else self.program.handle.to_dict()
 

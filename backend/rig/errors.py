@@ -15,6 +15,7 @@ wrong and what would be valid.
     ├── RigFaulted           motion refused while faulted; recover first
     ├── ProgramBusy          another program owns the arm
     ├── ProgramCancelled     a program was cancelled before it finished
+    ├── InputNotTaken        no running program takes this operator input
     ├── LeaseError           the control lease refused (``holder``: who holds it)
     │   ├── LeaseHeld        another client holds it
     │   └── LeaseRequired    nobody holds it; acquire it first
@@ -55,6 +56,11 @@ class ProgramBusy(RigError, RuntimeError):
 
 class ProgramCancelled(RigError, RuntimeError):
     """The program was cancelled before it finished."""
+
+
+class InputNotTaken(RigError, RuntimeError):
+    """No running program takes this operator input (Mode switch, Finish, verdict) (HTTP
+    409)."""
 
 
 class LeaseError(RigError, RuntimeError):

@@ -25,6 +25,7 @@ from typing import Any, Protocol
 from backend import store as st
 from backend.rig.errors import ProgramCancelled
 from backend.rig.guarded import GuardedRobot
+from backend.rig.operator import OperatorInputs
 from backend.rig.recorder import Recorder
 from backend.rig.snapshot import Snapshot, SnapshotHub, to_jsonable
 from backend.rig.tactile import TactileChannel
@@ -47,6 +48,8 @@ class ProgramHandle:
         self.result: Any = None
         self.error: BaseException | None = None
         self.cancel_reason: str | None = None
+        #: the operator inputs this run takes (Mode switch, Finish, verdict)
+        self.operator = OperatorInputs(name)
         self._done = threading.Event()
         self._cancel = threading.Event()
 
@@ -93,6 +96,13 @@ class ProgramHandle:
             "error": None if self.error is None else str(self.error),
             "cancel_reason": self.cancel_reason,
             "result": _json_result(self.result) if self.status == "succeeded" else None,
+            "operator": {
+                "accepts": sorted(self.operator.accepts),
+                "switch": None if self.operator.switch is None else self.operator.switch.to_dict(),
+                "verdict": None
+                if self.operator.verdict is None
+                else self.operator.verdict.to_dict(),
+            },
         }
 
 
@@ -184,6 +194,11 @@ class ProgramContext:
     @property
     def cancelled(self) -> bool:
         return self.handle.cancel_requested
+
+    @property
+    def operator(self) -> OperatorInputs:
+        """The operator inputs of this run (:mod:`backend.rig.operator`)."""
+        return self.handle.operator
 
     # ------------------------------------------------------------ reporting
     def report(self, progress: float | None = None, message: str | None = None) -> None:

@@ -10,7 +10,12 @@ are JSON-ready dicts (``GET /rig/program``).
 from __future__ import annotations
 
 from backend.assembly import ProgramSpec
-from backend.workflows.requests import CalibrateRequest, ReplayEpisodeRequest, ScriptedDemoRequest
+from backend.workflows.requests import (
+    CalibrateRequest,
+    ReplayEpisodeRequest,
+    ScriptedDemoRequest,
+    TeachRequest,
+)
 from backend.workflows.service import (
     calibrate_program,
     matching_calibration,
@@ -39,13 +44,42 @@ def replay(robot, ctx, request: ReplayEpisodeRequest):
 
     raw = RawDemo.from_store(ctx.store, request.raw_episode_id)
     calibration, cal_id = matching_calibration(ctx.store, request.force_matching)
+    if request.speed != 1.0 and ctx.robot_kind != "twin":
+        raise ValueError(f"the {ctx.robot_kind} robot replays in real time; give speed 1")
     kwargs = replay_args(ctx.store, raw, request.labels, calibration, cal_id)
-    res = yield from replay_program(robot, ctx, raw, **kwargs)
+    res = yield from replay_program(
+        robot, ctx, raw, speed=request.speed, count_in_s=float(request.count_in_s), **kwargs
+    )
+    switch = ctx.operator.switch
     return {
         "episode_id": res.episode_id,
         "outcome": res.outcome,
         "reason": res.reason,
         "switch_step": res.switch_step,
+        "press_latency_ms": None if switch is None else switch.latency_ms,
+    }
+
+
+def teach(robot, ctx, request: TeachRequest):
+    """A raw demo taught by the lease holder from any client: freedrive on hardware; on
+    the twin the hand target (``POST /rig/hand-target``) pulls the wrist. Ends when the
+    twin judges the task done, at ``POST /rig/program/finish`` (kept, with the operator's
+    verdict if given) or at the step limit; a cancel aborts it."""
+    from backend.workflows.teach import TeachSettings, teach_program
+
+    settings = TeachSettings(max_steps=request.max_steps)
+    try:
+        res = yield from teach_program(
+            robot, ctx, request.task, seed=request.seed, settings=settings
+        )
+    finally:
+        if ctx.robot_kind == "twin":
+            robot.set_hand_target(None)
+    return {
+        "episode_id": res.episode_id,
+        "steps": res.steps,
+        "outcome": res.outcome,
+        "reason": res.reason,
     }
 
 
@@ -59,6 +93,11 @@ PROGRAMS = {
         "reset a task and let the twin's virtual human teach it",
     ),
     "replay": ProgramSpec(
-        replay, ReplayEpisodeRequest, "replay a raw demo (force-matched or not) with mode labels"
+        replay,
+        ReplayEpisodeRequest,
+        "replay a raw demo (force-matched or not) with mode labels, perhaps the operator's",
+    ),
+    "teach": ProgramSpec(
+        teach, TeachRequest, "teach a raw demo: freedrive, or the twin's hand target over HTTP"
     ),
 }

@@ -26,16 +26,16 @@ from typing import Literal
 
 import numpy as np
 
+from backend.rig.operator import with_verdict
 from backend.workflows.calibration_fit import Calibration
 from backend.workflows.force_matching import matched_poses
 from backend.workflows.headless import pose7, wrench4
+from backend.workflows.requests import MAX_COUNT_IN_S, SPEED_RANGE
 from sim.tasks import EpisodeJudge, get_task
 from sim.transforms import tool_delta_between
 
 LabelSource = Literal["operator", "copy", "first_contact", "tactile", "visual"]
 LABEL_SOURCES: tuple[str, ...] = ("operator", "copy", "first_contact", "tactile", "visual")
-SPEED_RANGE = (0.25, 1.0)  # replay speed, times the rig's (real time on the robot)
-MAX_COUNT_IN_S = 10.0
 
 
 @dataclass
@@ -114,11 +114,19 @@ def replay_program(
     record it as a replay of it; returns a :class:`ReplayResult`.
 
     ``switch_at`` is the switch step for ``copy``/``first_contact`` (see
-    :func:`switch_step_for`); ``operator_switch(step)`` is polled each step for
-    ``operator`` and the switch lands on the step it returned True at."""
+    :func:`switch_step_for`). With ``operator`` labels the switch lands on the first
+    step that begins after the operator's ``mode_switch`` command arrived (any client:
+    :mod:`backend.rig.operator`); ``operator_switch(step)``, if given, is polled instead.
+    The operator's ``verdict`` is taken too (the outcome on hardware, a recorded override
+    of the automatic check on the twin)."""
     if labels not in LABEL_SOURCES:
         raise ValueError(f"unknown label source {labels!r}; valid: {', '.join(LABEL_SOURCES)}")
     check_speed(speed, count_in_s)
+    ctx.operator.accept("verdict")
+    if labels == "operator":
+        ctx.operator.accept("mode_switch")
+        if operator_switch is None:
+            operator_switch = lambda t: ctx.operator.take_switch(t) is not None  # noqa: E731
     poses = (
         matched_poses(calibration, raw.poses, raw.wrench) if calibration is not None else raw.poses
     )
@@ -188,7 +196,8 @@ def replay_program(
                     break
     finally:
         ctx.release_sts_reference()
-    ctx.finish_episode(outcome=outcome, failure_reason=reason)
+    outcome, reason, notes = with_verdict(ctx.operator.verdict, outcome, reason)
+    ctx.finish_episode(outcome=outcome, failure_reason=reason, notes=notes)
     return ReplayResult(ep.id, outcome, reason, switched, np.array(wrench).reshape(-1, 4))
 
 

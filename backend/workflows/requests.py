@@ -24,16 +24,24 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
 from sim.configs import ConfigError
+from sim.tasks import MAX_STEPS
 
 MAX_SEED = 2**31 - 1
 MAX_ID = 2**62  # row ids (as the HTTP routes bound them)
+MAX_TEACH_STEPS = 600  # an operator's demo: at most 60 s at 10 Hz
 DEFAULT_TASK = "GlassKnobOpen"  # the task a scripted demo teaches when none is named
 
 Axis = Literal["x", "y", "z", "tz"]
 AXES: tuple[str, ...] = ("x", "y", "z", "tz")
-#: where a replay's mode-switch label comes from (``operator`` only in the UI's Replay tab)
+#: where a replay's mode-switch label comes from, for replays of a whole dataset
 ReplayLabels = Literal["first_contact", "copy", "tactile", "visual"]
 REPLAY_LABELS: tuple[str, ...] = ("first_contact", "copy", "tactile", "visual")
+#: ... and for one replay with an operator watching: also ``operator``, the lease
+#: holder's Mode switch (``POST /rig/mode-switch``, the Replay tab's button or M key)
+EpisodeReplayLabels = Literal["first_contact", "copy", "tactile", "visual", "operator"]
+EPISODE_REPLAY_LABELS: tuple[str, ...] = (*REPLAY_LABELS, "operator")
+SPEED_RANGE = (0.25, 1.0)  # replay speed, times the rig's (real time on the robot)
+MAX_COUNT_IN_S = 10.0
 Variant = Literal["no_fm", "fm", "tactile_only", "visual_only"]
 VARIANTS: tuple[str, ...] = ("no_fm", "fm", "tactile_only", "visual_only")
 
@@ -164,6 +172,27 @@ class ScriptedDemoRequest:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TeachRequest:
+    """One raw demo taught by the operator (the rig program ``teach``), from wherever the
+    arm is: reset the task first (``POST /rig/reset``)."""
+
+    task: str = field(default=DEFAULT_TASK, metadata=_help("task being taught"))
+    seed: int | None = field(
+        default=None, metadata=_help("the reset's seed, recorded with the demo")
+    )
+    max_steps: int = field(
+        default=MAX_STEPS, metadata=_help("steps (0.1 s) before the demo ends by itself")
+    )
+
+    def __post_init__(self) -> None:
+        p = Problems()
+        check_task(p, self.task)
+        p.whole("seed", self.seed, 0, MAX_SEED, optional=True)
+        p.whole("max_steps", self.max_steps, 1, MAX_TEACH_STEPS)
+        p.raise_if_any()
+
+
+@dataclass(frozen=True, kw_only=True)
 class CollectRequest(ScriptedDemoRequest):
     """Scripted raw demos of one task, stored as a dataset (seeds seed .. seed+demos-1)."""
 
@@ -215,20 +244,47 @@ class ReplayOptions:
         self._check(p)
         p.raise_if_any()
 
+    _label_sources = REPLAY_LABELS
+
     def _check(self, p: Problems) -> None:
         if not isinstance(self.force_matching, bool):
             p.add("force_matching", f"must be true or false, got {self.force_matching!r}")
-        p.choice("labels", self.labels, REPLAY_LABELS, "label source")
+        p.choice("labels", self.labels, self._label_sources, "label source")
 
 
 @dataclass(frozen=True, kw_only=True)
 class ReplayEpisodeRequest(ReplayOptions):
-    """Replay one raw demo (the rig program ``replay``)."""
+    """Replay one raw demo (the rig program ``replay``), perhaps with the operator
+    pressing Mode switch."""
 
     raw_episode_id: int = field(metadata=_help("the raw demo to replay"))
+    labels: EpisodeReplayLabels = field(  # type: ignore[assignment]
+        default="first_contact",
+        metadata=_help(
+            "where the mode-switch label comes from: the raw demo's first contact, a copy "
+            "of an earlier replay's switch, a fixed mode, or operator (the lease holder's "
+            "Mode switch during the replay: POST /rig/mode-switch)"
+        ),
+    )
+    speed: float = field(
+        default=1.0,
+        metadata=_help(
+            f"replay speed, x real time ({SPEED_RANGE[0]} to 1; below 1 on the twin only)"
+        ),
+    )
+    count_in_s: int = field(
+        default=0,
+        metadata=_help(f"seconds of count-in before the first step (0 to {MAX_COUNT_IN_S:.0f})"),
+    )
+    _label_sources = EPISODE_REPLAY_LABELS
 
     def _check(self, p: Problems) -> None:
         p.whole("raw_episode_id", self.raw_episode_id, 1, MAX_ID)
+        lo, hi = SPEED_RANGE
+        speed = self.speed
+        if isinstance(speed, bool) or not isinstance(speed, int | float) or not lo <= speed <= hi:
+            p.add("speed", f"must be a number {lo} to {hi} (x real time), got {speed!r}")
+        p.whole("count_in_s", self.count_in_s, 0, int(MAX_COUNT_IN_S))
         super()._check(p)
 
 

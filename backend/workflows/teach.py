@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from backend.rig.operator import with_verdict
 from backend.workflows.headless import pose7
 from sim.configs import ConfigError
 from sim.tasks import MAX_STEPS, EpisodeJudge, get_task
@@ -63,6 +64,8 @@ def teach_program(
     ``stop()`` ends the demo (the operator's Stop). On the twin the demo ends by itself
     when the task is judged done (and the scripted hand has let go)."""
     spec = get_task(task)
+    # the operator's Finish (keep the demo) and verdict, from any client
+    ctx.operator.accept("finish", "verdict")
     robot.set_freedrive(True)
     robot.set_sts_mode("tactile")
     ctx.reset_sts_reference()
@@ -74,7 +77,7 @@ def teach_program(
     episode_id = None
     try:
         while steps < settings.max_steps and waited < 10 * settings.max_steps:
-            if stop is not None and stop():
+            if (stop is not None and stop()) or ctx.operator.finish_requested():
                 break
             if hand is not None:
                 target = hand(ctx.state)
@@ -120,7 +123,8 @@ def teach_program(
             robot.set_hand_target(None)
         robot.set_freedrive(False)
     if episode_id is not None:
-        ctx.finish_episode(outcome=outcome, failure_reason=reason)
+        outcome, reason, notes = with_verdict(ctx.operator.verdict, outcome, reason)
+        ctx.finish_episode(outcome=outcome, failure_reason=reason, notes=notes)
     return TeachResult(episode_id, steps, outcome, reason)
 
 

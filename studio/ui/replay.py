@@ -15,8 +15,6 @@ matching uses the active calibration. Afterwards: keep, or discard with a reason
 
 from __future__ import annotations
 
-import threading
-import time
 from typing import TYPE_CHECKING, Any
 
 from backend import store as st
@@ -68,12 +66,10 @@ class ReplayPanel:
         self.command = gui.add_command(
             "Mode switch", description="switch the STS to tactile (replay)", hotkey=HOTKEY
         )
-        self._pressed = threading.Event()
         self._handle: Any = None
         self._episode: int | None = None
         self._switched_at: int | None = None
-        self._pressed_at = 0.0  # time.monotonic() when the press reached the server
-        self.latency_ms: float | None = None  # press received -> its step began
+        self.latency_ms: float | None = None  # press reached the rig -> its step began
         #: wall clock (time.time()) of the last press's arrival and of its step's start
         self.press_wall: tuple[float, float] | None = None
         self._shown: Any = None
@@ -114,15 +110,14 @@ class ReplayPanel:
         self.error.clear()
         if not s.require_control("replay"):
             return
-        self._pressed.clear()
         self._switched_at = None
+        self.latency_ms = self.press_wall = None
         handle = s.run_program(
             replay_program,
             raw,
             calibration=cal,
             calibration_id=cal_id,
-            labels="operator",
-            operator_switch=self._poll,
+            labels="operator",  # the Mode switch arrives as the rig command mode_switch
             speed=speed,
             count_in_s=float(count_in),
             name="replay",
@@ -133,16 +128,6 @@ class ReplayPanel:
             self.keep.disabled = self.discard.disabled = True
             how = "force-matched" if cal is not None else "raw poses"
             self.result.content = f"Replaying demo {episode_id} ({how}) ..."
-
-    def _poll(self, step: int) -> bool:
-        """Polled by the replay program (rig thread) every step: switch now?"""
-        if self._pressed.is_set():
-            self._pressed.clear()
-            self._switched_at = step
-            self.latency_ms = 1e3 * (time.monotonic() - self._pressed_at)
-            self.press_wall = (time.time() - self.latency_ms / 1e3, time.time())
-            return True
-        return False
 
     def press(self) -> None:
         """The Mode switch (button or hotkey)."""
@@ -156,9 +141,19 @@ class ReplayPanel:
         if self._switched_at is not None:
             s.notify("Mode switch", f"already switched at step {self._switched_at}")
             return
-        if not self._pressed.is_set():
-            self._pressed_at = time.monotonic()
-            self._pressed.set()
+        # the same rig command as POST /rig/mode-switch: the lease is checked again there
+        s.command("mode_switch", title="Mode switch")
+
+    def _track_switch(self, h: Any) -> None:
+        """Where this browser's replay's press landed (the rig thread records it)."""
+        press = h.operator.switch
+        if press is not None and self._switched_at is None:
+            self._switched_at = press.step
+            self.latency_ms = press.latency_ms
+            self.press_wall = (
+                press.arrived_wall,
+                press.arrived_wall + (press.latency_ms or 0) / 1e3,
+            )
 
     # ------------------------------------------------------------ after
     def _keep(self) -> None:
@@ -180,6 +175,8 @@ class ReplayPanel:
         h = self._handle
         running = h is not None and not h.done()
         mine = running and snap.program is not None
+        if running:
+            self._track_switch(h)
         if mine:
             prog = snap.program or {}
             label = f"Label now: **{snap.sts_mode.upper()}** · {prog.get('message', '')}"
@@ -199,6 +196,7 @@ class ReplayPanel:
             self.label.content = label
         if h is not None and h.done():
             self._handle = None
+            self._track_switch(h)
             self._finished(h)
 
     def _finished(self, h: Any) -> None:

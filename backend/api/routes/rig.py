@@ -21,6 +21,7 @@ from backend.api.schemas.rig import (
     AbortIn,
     ActionIn,
     CommandOut,
+    FinishIn,
     FreedriveIn,
     HandTargetIn,
     JointsIn,
@@ -31,6 +32,7 @@ from backend.api.schemas.rig import (
     ResetIn,
     StateOut,
     StsModeIn,
+    VerdictIn,
 )
 from backend.rig.snapshot import MEDIA_TYPES
 from sim.contract import CameraName
@@ -132,6 +134,29 @@ def hand_target(body: HandTargetIn, rig: RigDep, client: ClientDep, token: Token
 def sts_mode(body: StsModeIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
     """Switch the STS between visual and tactile; F~ re-references on a switch to tactile."""
     return _out(rig.set_sts_mode(body.mode, token=token, caller=client))
+
+
+@router.post("/mode-switch", response_model=CommandOut, responses=ERRORS)
+def mode_switch(rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
+    """The operator's Mode switch during a replay with operator labels: the STS switches
+    to tactile at the first step that begins after it arrived (409 when the running
+    program takes none, or already switched)."""
+    return _out(rig.call("mode_switch", token=token, caller=client))
+
+
+@router.post("/program/finish", response_model=CommandOut, responses=ERRORS)
+def finish_program(body: FinishIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
+    """End the running teach now and keep its demo (cancel aborts it instead), with the
+    operator's verdict if given."""
+    return _out(rig.call("finish", token=token, caller=client, **body.model_dump()))
+
+
+@router.post("/verdict", response_model=CommandOut, responses=ERRORS)
+def verdict(body: VerdictIn, rig: RigDep, client: ClientDep, token: TokenDep) -> CommandOut:
+    """The operator's success/failure verdict on the running teach's or replay's episode:
+    its outcome on hardware; on the twin it overrides the automatic check, and the
+    episode's notes record both."""
+    return _out(rig.call("verdict", token=token, caller=client, **body.model_dump()))
 
 
 @router.post("/recover", response_model=CommandOut, responses=ERRORS)

@@ -56,6 +56,21 @@ class StsModeIn(RequestBody):
     mode: StsMode
 
 
+Verdict = Literal["success", "failure"]
+
+
+class VerdictIn(RequestBody):
+    outcome: Verdict = Field(description="the operator's verdict on the running program's episode")
+    reason: str | None = Field(None, max_length=500, description="why it failed")
+
+
+class FinishIn(RequestBody):
+    outcome: Verdict | None = Field(
+        None, description="the operator's verdict with it (hardware has no automatic check)"
+    )
+    reason: str | None = Field(None, max_length=500)
+
+
 class RecordingStartIn(RequestBody):
     kind: EpisodeKind
     task: str | None = Field(None, max_length=128, description="default: the last reset's task")
@@ -112,6 +127,11 @@ class ProgramOut(BaseModel):
     error: str | None
     cancel_reason: str | None
     result: Any = Field(None, description="what the program returned (JSON), once it succeeded")
+    operator: dict[str, Any] | None = Field(
+        None,
+        description="the operator inputs it takes (accepts), the Mode switch press that "
+        "landed (switch: who, when, step, latency_ms) and the verdict given",
+    )
 
 
 class ImageOut(BaseModel):
