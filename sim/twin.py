@@ -91,6 +91,10 @@ class TwinConfig:
         return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or "default")
 
 
+#: the twin is at rest when no joint (arm or door) moves faster than this, rad/s: an idle
+#: period then skips the physics (Twin.may_rest)
+REST_QVEL = 1e-4
+
 _BAD_PHYSICS = (
     int(mujoco.mjtWarning.mjWARN_BADQPOS),
     int(mujoco.mjtWarning.mjWARN_BADQVEL),
@@ -145,6 +149,11 @@ class Twin:
             ),
         )
         self._max_closing = {k: 0.0 for k in DOORS}
+        #: set by the owner (the rig, while no program runs and nothing records): a
+        #: period may skip the physics while the twin is at rest (see step_control)
+        self.may_rest = False
+        self._stirred = True  # a command or reset since the last period that stepped
+        self.rested_periods = 0
         self._renderer: mujoco.Renderer | None = None
         self._sts = None
         self._nominal_cache: dict[str, np.ndarray] = {}
@@ -245,6 +254,7 @@ class Twin:
     def set_freedrive(self, on: bool) -> None:
         """Freedrive: gravity-compensated and limp (a hand or the demonstrator moves it).
         Leaving freedrive holds the arm where it is."""
+        self._stirred = True
         self.freedrive = bool(on)
         self.controller.set_gains(FREEDRIVE if on else STIFF)
         self.controller.null_target[:] = self.data.qpos[:7]
@@ -255,19 +265,23 @@ class Twin:
             self.controller.null_target[:] = self.data.qpos[:7]
 
     def set_gains(self, gains: ImpedanceGains) -> None:
+        self._stirred = True
         self.controller.set_gains(gains)
 
     def set_hand_force(self, force: np.ndarray, torque: np.ndarray | None = None) -> None:
         """A constant push on the wrist (hand body): force (3,) N and torque (3,) Nm, world."""
+        self._stirred = True
         self.hand.set_force(force, torque)
 
     def set_hand_target(self, pos: np.ndarray | None, quat: np.ndarray | None = None) -> None:
         """A hand holding the wrist and pulling the tool toward ``pos`` (m, world) and
         ``quat`` through a spring-damper (TwinConfig.hand_*); None lets go."""
+        self._stirred = True
         self.hand.set_target(pos, quat)
 
     def set_desired_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Set the carrot (tool frame pose, world). Refuses non-finite input; the arm holds."""
+        self._stirred = True
         p = np.asarray(pos, float)
         q = np.asarray(quat, float)
         if (
@@ -308,6 +322,7 @@ class Twin:
     def apply_action(self, delta: np.ndarray, strict: bool = False) -> np.ndarray:
         """Compose a capped tool-frame delta onto the carrot; returns the delta applied
         (see :meth:`clip_action` for ``strict``)."""
+        self._stirred = True
         applied = self.clip_action(delta, strict)
         pos, quat = compose_tool_delta(
             self.controller.desired_pos, self.controller.desired_quat, applied
@@ -329,9 +344,18 @@ class Twin:
         Raises TwinFailure when MuJoCo found the physics diverged (it then resets the
         state itself, which must not pass for the episode going on)."""
         d = self.data
-        bad = _bad_physics_count(d)
         for k in self._max_closing:
             self._max_closing[k] = 0.0
+        if self.may_rest and not self._stirred and float(np.abs(d.qvel).max()) < REST_QVEL:
+            # at rest and nothing commanded since: stepping would change nothing, so only
+            # the clock moves (an idle studio's physics costs nothing)
+            d.time += self.substeps * self.model.opt.timestep
+            self._physics_count += self.substeps
+            self.step_count += 1
+            self.rested_periods += 1
+            return
+        self._stirred = False
+        bad = _bad_physics_count(d)
         dof = self.doors.dof_adr
         for _ in range(self.substeps):
             self.physics_step()

@@ -163,6 +163,7 @@ class RigCore:
         if wanted and not self.backend.images_wanted:
             self.tactile.resume()
         self.backend.images_wanted = wanted
+        self.backend.idle = self.recorder.open is None and self.program is None
 
     def _step_backend(self) -> RobotState:
         try:

@@ -72,7 +72,9 @@ class TwinRobot(RobotBackend):
         self._tw().set_hand_target(pos, quat)
 
     def step(self) -> RobotState:
-        self._tw().step_control()
+        tw = self._tw()
+        tw.may_rest = self.idle  # nothing records or runs: the physics may rest
+        tw.step_control()
         return self.state(images=self.render and self.images_wanted)
 
     def state(self, images: bool = False) -> RobotState:
