@@ -9,7 +9,6 @@ Recording is :func:`backend.workflows.teach.teach_program` run as a rig program.
 
 from __future__ import annotations
 
-import threading
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -49,6 +48,10 @@ class TeachPanel:
             self.let_go = gui.add_button("Let go of the hand")
         self.record = gui.add_button("Record", color="red")
         self.stop = gui.add_button("Stop", visible=False)
+        # the operator's verdict with the Stop: the outcome on hardware, an override of
+        # the twin's check (recorded as such)
+        self.stop_ok = gui.add_button("Stop: success", color="green", visible=False)
+        self.stop_fail = gui.add_button("Stop: failure", color="orange", visible=False)
         self.scripted = gui.add_button("Scripted demo (virtual human)")
         self.discard_reason = gui.add_dropdown(
             "Discard reason", ("human error", "force error", "other"), initial_value="human error"
@@ -56,7 +59,6 @@ class TeachPanel:
         self.discard = gui.add_button("Discard last demo", color="gray", disabled=True)
         self.result = gui.add_markdown("")
         self.drag_note = gui.add_markdown("")
-        self._stop = threading.Event()
         self._handle: ProgramHandle | None = None  # the teach program running
         self._last_episode: int | None = None
         self._shown: bool | None = None
@@ -67,7 +69,9 @@ class TeachPanel:
         self.let_go.on_click(lambda _: self._let_go())
         self.record.on_click(lambda _: self._record(scripted=False))
         self.scripted.on_click(lambda _: self._record(scripted=True))
-        self.stop.on_click(lambda _: self._stop.set())
+        self.stop.on_click(lambda _: self._finish(None))
+        self.stop_ok.on_click(lambda _: self._finish("success"))
+        self.stop_fail.on_click(lambda _: self._finish("failure"))
         self.discard.on_click(lambda _: self._discard())
 
     # ------------------------------------------------------------ form
@@ -137,18 +141,24 @@ class TeachPanel:
         s = self.session
         if not s.require_control("teach"):
             return
-        self._stop.clear()
         if scripted:
             handle = s.run_program(scripted_teach_program, task, seed, name="teach (scripted)")
         else:
             self.handle_to_tool()
             hand = self.hand_target if s.rig.kind == "twin" else None
-            handle = s.run_program(
-                teach_program, task, seed=seed, hand=hand, stop=self._stop.is_set, name="teach"
-            )
+            handle = s.run_program(teach_program, task, seed=seed, hand=hand, name="teach")
         if handle is not None:
             self._handle = handle
             self.result.content = f"Teaching {task} (seed {seed}) ..."
+
+    def _finish(self, outcome: str | None) -> None:
+        """Stop (keep the demo), perhaps with a verdict: the rig command ``finish``, as
+        ``POST /rig/program/finish`` sends it."""
+        if self.session.require_control("stop the demo"):
+            kwargs = {} if outcome is None else {"outcome": outcome, "reason": None}
+            if outcome == "failure":
+                kwargs["reason"] = "the operator judged it failed"
+            self.session.command("finish", title="Stop", **kwargs)
 
     def _discard(self) -> None:
         if self._last_episode is None:
@@ -167,7 +177,7 @@ class TeachPanel:
             self._shown = running
             self.record.visible = not running
             self.scripted.disabled = running
-            self.stop.visible = running
+            self.stop.visible = self.stop_ok.visible = self.stop_fail.visible = running
         if h is not None and h.done():
             self._handle = None
             self._finished(h)
