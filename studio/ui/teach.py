@@ -155,10 +155,8 @@ class TeachPanel:
         """Stop (keep the demo), perhaps with a verdict: the rig command ``finish``, as
         ``POST /rig/program/finish`` sends it."""
         if self.session.require_control("stop the demo"):
-            kwargs = {} if outcome is None else {"outcome": outcome, "reason": None}
-            if outcome == "failure":
-                kwargs["reason"] = "the operator judged it failed"
-            self.session.command("finish", title="Stop", **kwargs)
+            reason = "the operator judged it failed" if outcome == "failure" else None
+            self.session.command("finish", title="Stop", outcome=outcome, reason=reason)
 
     def _discard(self) -> None:
         if self._last_episode is None:
