@@ -41,7 +41,10 @@ JOB_LAUNCHERS: tuple[str, ...] = (
     "backend.jobs.launchers:JOB_LAUNCHERS",
     "studio.job_checks:JOB_LAUNCHERS",  # the same, configs checked at submission
 )
-PROGRAMS: tuple[str, ...] = ("backend.workflows.programs:PROGRAMS",)
+PROGRAMS: tuple[str, ...] = (
+    "backend.workflows.programs:PROGRAMS",
+    "models.rollout_program:PROGRAMS",  # policy rollouts on the rig
+)
 _UVICORN_LEVELS = ("critical", "error", "warning", "info", "debug")
 
 
