@@ -9,7 +9,8 @@ success rate, as the job reports them; nothing is shown before the job reports.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from backend import store as st
 from backend.workflows.requests import default_of
@@ -82,8 +83,20 @@ class EvaluatePanel:
         self.table = gui.add_markdown("")
         if launcher_for(session, KIND) is None:
             self.available.content = f"**Not available**: {not_available(session, KIND)}"
+        with gui.add_folder("Live rollout (on the rig)"):
+            gui.add_markdown(
+                "One rollout of the model at the first test seed, run by the rig: watch the "
+                "wrist view, the STS view and F~ in Live while the policy acts. **Stop** "
+                "holds the arm (then Freedrive on in Teach to take over)."
+            )
+            self.live = gui.add_button("Roll out live", color="blue")
+            self.stop = gui.add_button("Stop", color="red", visible=False)
+            self.live_result = gui.add_markdown("")
+        self._rollout: Any = None
         self.refresh.on_click(lambda _: self.on_store_changed("models"))
         self.launch.on_click(lambda _: self._launch())
+        self.live.on_click(lambda _: self._roll_out())
+        self.stop.on_click(lambda _: self._stop())
 
     def config(self) -> dict:
         episodes = forms.whole_number("Episodes", self.episodes.value, 1, MAX_EPISODES)
@@ -120,6 +133,44 @@ class EvaluatePanel:
         self.watch.refresh_list(select=job.id)
         self.watch.poll(force=True)
 
+    def _roll_out(self) -> None:
+        from models.policy import Policy
+        from models.rollout_program import rollout_program
+
+        s = self.session
+        try:
+            config = self.config()
+            model = st.get_model(s.store, model_id=config["model_id"])
+            # loaded here, not in the rig thread: the rig keeps its period meanwhile
+            policy = Policy.from_checkpoint(Path(model.checkpoint_path))
+        except forms.FormError as exc:
+            self.error.show(str(exc))
+            return
+        except Exception as exc:
+            self.error.show(f"Model: could not load its checkpoint: {exc}")
+            return
+        self.error.clear()
+        if not s.require_control("roll a policy out"):
+            return
+        handle = s.run_program(
+            rollout_program,
+            policy,
+            config["task"],
+            config["test_seed"],
+            policy_id=model.id,
+            name="rollout",
+        )
+        if handle is not None:
+            self._rollout = handle
+            self.live_result.content = (
+                f"Rolling model {model.id} out on {config['task']} (seed {config['test_seed']}) ..."
+            )
+
+    def _stop(self) -> None:
+        h = self._rollout
+        if h is not None and not h.done() and self.session.require_control("stop the rollout"):
+            h.cancel(f"stopped by {self.session.client_id}")
+
     def _render(self, job: st.Job) -> None:
         self.table.content = results_table(job.result)
 
@@ -133,3 +184,20 @@ class EvaluatePanel:
 
     def tick(self, snap: Snapshot) -> None:
         self.watch.poll()
+        h = self._rollout
+        running = h is not None and not h.done()
+        if self.stop.visible != running:
+            self.stop.visible = running
+            self.live.disabled = running
+        if h is not None and h.done():
+            self._rollout = None
+            if h.status == "succeeded" and h.result is not None:
+                r = h.result
+                why = f" ({r.reason})" if r.reason else ""
+                self.live_result.content = (
+                    f"Rollout **{r.episode_id}**: {r.outcome}{why}, {r.steps} steps"
+                    + (" (aborted)" if r.aborted else "")
+                )
+            else:
+                self.live_result.content = f"Rollout {h.status}: {h.error or h.cancel_reason}"
+            self.session.app.broadcast_refresh("episodes")
