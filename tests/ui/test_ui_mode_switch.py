@@ -19,9 +19,10 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 @pytest.mark.xfail(
-    reason="issue 17 open: the STS contact cue reaches the browser about 2 s late on a loaded "
-    "2-core machine, so a press on the cue lands 3-5 steps after the true first contact "
-    "(measured 7 vs 4; the press path itself is 234 ms); the must-show asks for 2",
+    reason="issue 17 open: the STS contact cue reaches a software-rendered browser late on a "
+    "loaded 2-core machine, so a press on the cue lands 3 steps after the true first contact "
+    "(7 vs 4); on a quiet one it lands within 2 (6 vs 4; key press to studio 70-110 ms); "
+    "the must-show asks for 2",
     strict=False,
 )
 def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_page, ui_studio):
