@@ -136,7 +136,9 @@ def finish(
     """End the running teach now and keep its demo; with ``outcome``, the operator's
     verdict on it too (what hardware has instead of the twin's automatic check)."""
     handle = _running(core, "Finish")
+    handle.operator.require("finish", "Finish")  # both checked first: all or nothing
     if outcome is not None:
+        handle.operator.require("verdict", "verdict")
         handle.operator.give_verdict(client, outcome, reason)
     handle.operator.request_finish(client)
     return {"program": handle.name, "finishing": True}

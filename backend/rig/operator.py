@@ -112,7 +112,8 @@ class OperatorInputs:
         return self._finish
 
     # ------------------------------------------------------------ the commands' side
-    def _require(self, name: str, what: str) -> None:
+    def require(self, name: str, what: str) -> None:
+        """InputNotTaken (409) unless this run takes input ``name``."""
         if name not in self._accepts:
             takes = ", ".join(sorted(self._accepts)) or "no operator input"
             raise InputNotTaken(
@@ -121,7 +122,7 @@ class OperatorInputs:
 
     def press_switch(self, client: str | None) -> Press:
         with self._lock:
-            self._require("mode_switch", "Mode switch")
+            self.require("mode_switch", "Mode switch")
             if self.switch is not None:
                 raise InputNotTaken(
                     f"the mode already switched at step {self.switch.step}; "
@@ -133,7 +134,7 @@ class OperatorInputs:
 
     def request_finish(self, client: str | None) -> None:
         with self._lock:
-            self._require("finish", "Finish")
+            self.require("finish", "Finish")
             self._finish = True
 
     def give_verdict(self, client: str | None, outcome: str, reason: str | None = None) -> Verdict:
@@ -142,7 +143,7 @@ class OperatorInputs:
         if reason is not None and len(reason) > 500:
             raise ValueError("the verdict's reason is at most 500 characters")
         with self._lock:
-            self._require("verdict", "verdict")
+            self.require("verdict", "verdict")
             self.verdict = Verdict(outcome, reason or None, client)
             return self.verdict
 

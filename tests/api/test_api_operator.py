@@ -100,7 +100,11 @@ def test_a_replay_without_operator_labels_refuses_the_switch(s: Served, raw_id: 
     r = s.http.post("/rig/mode-switch", headers=ALICE)
     assert r.status_code == 409
     assert "takes no Mode switch" in r.json()["detail"] and "verdict" in r.json()["detail"]
-    assert _wait(s, run_id)["status"] == "succeeded"
+    # Finish with a verdict: a replay takes no Finish, so neither part happens
+    r = s.http.post("/rig/program/finish", json={"outcome": "failure"}, headers=ALICE)
+    assert r.status_code == 409 and "takes no Finish" in r.json()["detail"]
+    run = _wait(s, run_id)
+    assert run["status"] == "succeeded" and run["operator"]["verdict"] is None
 
 
 def test_bad_replay_and_verdict_bodies_are_refused(s: Served, raw_id: int) -> None:
