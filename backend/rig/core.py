@@ -163,7 +163,9 @@ class RigCore:
         if wanted and not self.backend.images_wanted:
             self.tactile.resume()
         self.backend.images_wanted = wanted
-        self.backend.idle = self.recorder.open is None and self.program is None
+        # only in real time: a rig running as fast as it can would spin resting periods
+        # back to back and starve the HTTP threads of the GIL (measured: requests timed out)
+        self.backend.idle = self.realtime and self.recorder.open is None and self.program is None
 
     def _step_backend(self) -> RobotState:
         try:

@@ -52,8 +52,9 @@ class RobotBackend(ABC):
     #: set by the rig before each :meth:`step`: False while nobody watches or records a
     #: camera and no program runs, so :meth:`step` may skip rendering or reading them.
     images_wanted: bool = True
-    #: set by the rig before each :meth:`step`: True while no program runs and nothing
-    #: records, so a simulated robot may skip its physics while nothing moves.
+    #: set by the rig before each :meth:`step`: True while the rig runs in real time, no
+    #: program runs and nothing records, so a simulated robot may skip its physics while
+    #: nothing moves.
     idle: bool = False
 
     @abstractmethod

@@ -57,3 +57,29 @@ def test_unwatched_recording_still_stores_both_cameras(idle_rig: Rig, store: st.
     steps = st.get_steps(store, episode_id=ep.id, images=True)
     assert cameras == {"wrist", "sts"} and len(steps) >= 4
     assert all(set(s.images) == {"wrist", "sts"} for s in steps)
+
+
+def test_an_idle_real_time_rig_lets_the_twin_rest_a_fast_one_does_not(store: st.Store) -> None:
+    """Resting periods cost nothing in real time; a rig running as fast as it can would
+    spin them back to back, so it never rests (its HTTP threads need the GIL)."""
+    from backend.rig.twin_robot import TwinRobot
+
+    for realtime, rests in ((True, True), (False, False)):
+        config = RigConfig(realtime=realtime, speed=8.0, lease_ttl_s=5.0)
+        rig = Rig(lambda: TwinRobot(render=False), config, store=store)
+        rig.start()
+        try:
+            token = rig.lease.acquire("op").token
+            rig.reset("GlassKnobOpen", 0, token=token)
+            rig.wait_ticks(60)  # settles (6 s of twin time), then may rest
+            twin = rig._core.backend._tw()  # type: ignore[union-attr]
+            assert (twin.rested_periods > 0) == rests, (realtime, twin.rested_periods)
+            if rests:  # a recording steps the physics every period
+                before = twin.rested_periods
+                ep = rig.start_recording(token=token, kind="raw")
+                rig.wait_ticks(5)
+                rig.stop_recording(token=token)
+                assert st.get_episode(store, episode_id=ep.id).step_count >= 4
+                assert twin.rested_periods <= before + 1
+        finally:
+            rig.stop()
