@@ -23,7 +23,9 @@ def _wait_program(s, started, timeout: float = 60.0) -> dict:
 
 
 def test_scripted_demo_and_replay_run_as_programs_over_http(tmp_path):
-    with served(tmp_path, robot="twin", realtime=False, programs=PROGRAMS) as s:
+    # a 30 s deadman: a loaded machine was seen to let the default 3 s lapse between the
+    # lease and the first program (the deadman itself is tested in tests/rig)
+    with served(tmp_path, robot="twin", realtime=False, programs=PROGRAMS, lease_ttl_s=30.0) as s:
         h = s.as_client("alice")
         assert s.http.post("/rig/lease", headers=h).status_code in (200, 201)
         listed = s.http.get("/rig/programs").json()

@@ -49,7 +49,8 @@ def _steady(model, bias: list[float]) -> Policy:
 
 def test_a_rollout_over_http_records_steps_as_the_rig_does(trained, tmp_path):
     d, model = trained
-    with served(d, robot="twin", realtime=False, programs={**PROGRAMS, **ROLLOUT}) as s:
+    programs = {**PROGRAMS, **ROLLOUT}
+    with served(d, robot="twin", realtime=False, programs=programs, lease_ttl_s=60.0) as s:
         assert s.http.post("/rig/lease", headers=ALICE).status_code == 200
         r = s.http.post(
             "/rig/programs/rollout",
