@@ -26,7 +26,8 @@ from models.errors import EvaluationCancelled
 from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
 from models.poses import PoseHistory
-from sim.contract import MODE_INDEX, mode_of
+from models.rollout_program import initial_mode, rollout_settings
+from sim.contract import MODE_INDEX
 from sim.env import StsEnv
 from sim.errors import ActionError, SimError
 from sim.physics_domain import draw_and_apply
@@ -67,12 +68,6 @@ class EvalSummary:
         return sum(not r.success and not r.twin_failure for r in self.rollouts)
 
 
-def _initial_mode(policy: Policy) -> str:
-    if policy.spec.has_mode or policy.spec.fixed_mode is None:
-        return "visual"
-    return mode_of(policy.spec.fixed_mode)
-
-
 def _pose(pos: np.ndarray, quat: np.ndarray) -> list[float]:
     return [float(x) for x in np.concatenate([pos, quat])]
 
@@ -93,7 +88,7 @@ def rollout(
     ``physics_seed`` draws the twin's uncertain physics for this episode (recorded in its
     settings; :func:`sim.physics_domain.draw_and_apply`); None keeps the twin's."""
     physics = draw_and_apply(env.twin, physics_seed, seed)
-    mode = _initial_mode(policy)
+    mode = initial_mode(policy)
     try:
         obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
     except SimError as exc:  # the start pose could not be set up: no steps to keep
@@ -193,12 +188,7 @@ def _begin(
         start_joints=joints,
         seed=int(seed),
         policy_id=policy_id,
-        settings={
-            "observations": list(policy.spec.observations),
-            "mode_output": policy.spec.has_mode,
-            "profile": policy.metadata.get("profile"),
-            **({"physics": physics} if physics else {}),
-        },
+        settings=rollout_settings(policy, **({"physics": physics} if physics else {})),
     ).id
 
 

@@ -66,6 +66,16 @@ def initial_mode(policy: Policy) -> str:
     return mode_of(policy.spec.fixed_mode)
 
 
+def rollout_settings(policy: Policy, **more: Any) -> dict[str, Any]:
+    """The settings a rollout episode records: what the policy sees and outputs."""
+    return {
+        "observations": list(policy.spec.observations),
+        "mode_output": policy.spec.has_mode,
+        "profile": policy.metadata.get("profile"),
+        **more,
+    }
+
+
 def rollout_program(
     robot,
     ctx,
@@ -95,12 +105,7 @@ def rollout_program(
         task=task,
         seed=int(seed),
         policy_id=policy_id,
-        settings={
-            "observations": list(policy.spec.observations),
-            "mode_output": policy.spec.has_mode,
-            "profile": policy.metadata.get("profile"),
-            "through": "rig",
-        },
+        settings=rollout_settings(policy, through="rig"),
     )
     limit = min(max_steps or MAX_STEPS, MAX_STEPS)
     judge = EpisodeJudge(spec)

@@ -43,3 +43,18 @@ def without_start(episodes: list[EpisodeRecord]) -> list[EpisodeRecord]:
 
 def make_dataset(store: st.Store, name: str, episode_ids: list[int]) -> None:
     datasets.create_dataset(store, name=name, episode_ids=episode_ids)
+
+
+def train_tiny_model(data_dir):
+    """A data folder with a (barely) trained cpu-small policy on all observations, from
+    two synthetic episodes; returns its model row."""
+    from backend.store import models
+    from models.synthetic import make_episodes
+    from studio.cli import main
+
+    with st.Store.open_in(data_dir, wrist_format="png") as s:
+        make_dataset(s, "demos", record_episodes(s, make_episodes(2, 5, width=212, height=120)))
+    assert main(["train", "demos", "--steps", "2", "--data", str(data_dir)]) == 0
+    with st.Store.open_in(data_dir) as s:
+        (model,) = models.list_models(s)
+    return model

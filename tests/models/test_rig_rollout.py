@@ -10,17 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from models_store_helpers import make_dataset, record_episodes
+from models_store_helpers import train_tiny_model
 
 from backend import store as st
-from backend.store import models
 from backend.workflows.headless import HeadlessRig
 from backend.workflows.programs import PROGRAMS
 from models.policy import Policy
 from models.rollout_program import PROGRAMS as ROLLOUT
 from models.rollout_program import rollout_program
-from models.synthetic import make_episodes
-from studio.cli import main
 from tests.api.api_helpers import served
 
 ALICE = {"X-Client-Id": "alice"}
@@ -30,12 +27,7 @@ ALICE = {"X-Client-Id": "alice"}
 def trained(tmp_path_factory):
     """A data folder with a (barely) trained cpu-small policy on all observations."""
     d = tmp_path_factory.mktemp("rollout") / "data"
-    with st.Store.open_in(d, wrist_format="png") as s:
-        make_dataset(s, "demos", record_episodes(s, make_episodes(2, 5, width=212, height=120)))
-    assert main(["train", "demos", "--steps", "2", "--data", str(d)]) == 0
-    with st.Store.open_in(d) as s:
-        (model,) = models.list_models(s)
-    return d, model
+    return d, train_tiny_model(d)
 
 
 def _steady(model, bias: list[float]) -> Policy:

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from models_store_helpers import make_dataset, record_episodes
+from models_store_helpers import train_tiny_model
 
 from backend import store as st
-from backend.store import models
 from models.evaluate import evaluate
 from models.policy import Policy
-from models.synthetic import make_episodes
 from studio.cli import main
 
 
@@ -18,12 +16,7 @@ from studio.cli import main
 def trained(tmp_path):
     """A data folder with a (barely) trained cpu-small policy on all observations."""
     d = tmp_path / "data"
-    with st.Store.open_in(d, wrist_format="png") as s:
-        make_dataset(s, "demos", record_episodes(s, make_episodes(2, 5, width=212, height=120)))
-    assert main(["train", "demos", "--steps", "2", "--data", str(d)]) == 0
-    with st.Store.open_in(d) as s:
-        (model,) = models.list_models(s)
-    return d, model
+    return d, train_tiny_model(d)
 
 
 def test_eval_cli_stores_each_rollout_with_the_policy(trained, capsys):
