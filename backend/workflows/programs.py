@@ -44,8 +44,6 @@ def replay(robot, ctx, request: ReplayEpisodeRequest):
 
     raw = RawDemo.from_store(ctx.store, request.raw_episode_id)
     calibration, cal_id = matching_calibration(ctx.store, request.force_matching)
-    if request.speed != 1.0 and ctx.robot_kind != "twin":
-        raise ValueError(f"the {ctx.robot_kind} robot replays in real time; give speed 1")
     kwargs = replay_args(ctx.store, raw, request.labels, calibration, cal_id)
     res = yield from replay_program(
         robot, ctx, raw, speed=request.speed, count_in_s=float(request.count_in_s), **kwargs

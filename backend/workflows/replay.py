@@ -122,6 +122,8 @@ def replay_program(
     if labels not in LABEL_SOURCES:
         raise ValueError(f"unknown label source {labels!r}; valid: {', '.join(LABEL_SOURCES)}")
     check_speed(speed, count_in_s)
+    if speed != 1.0 and ctx.robot_kind != "twin":
+        raise ValueError(f"the {ctx.robot_kind} robot replays in real time; give speed 1")
     ctx.operator.accept("verdict")
     if labels == "operator":
         ctx.operator.accept("mode_switch")
