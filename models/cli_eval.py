@@ -1,7 +1,8 @@
 """``sts-studio eval MODEL``: roll a registered policy out on the twin, store every rollout.
 
 A thin shell over :class:`models.request.EvalRequest` (its fields are the options) and
-:func:`models.evaluate.evaluate`.
+:func:`models.evaluate.evaluate`: each rollout is the rig's rollout program on a headless
+twin rig, recorded as the studio records a live rollout.
 
 The paper's protocol is 10 test episodes per trained seed at a fixed test seed: episode i
 uses seed ``test_seed + i``, so every policy meets the same start poses. A rollout the twin

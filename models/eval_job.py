@@ -1,13 +1,15 @@
 """An evaluation job: ``python -m models.eval_job --job-id N [--data DIR]``.
 
 Config (the job's frozen JSON object): the keys of :class:`models.request.EvalRequest`
-(``model_id``, ``task``, ``episodes``, ``test_seed``, ``max_steps``, ``physics_seed``). Every rollout is stored as a ``rollout`` episode
-with the model as its policy; progress is episodes done / episodes, the message says the
-last verdict, and ``result`` holds the success rate, the failures of the policy and of the
-twin counted apart (``policy_failures``, ``twin_failures``: a rollout the twin failed is
-aborted with the error and the job goes on) and one row per rollout. Cancellation
-(SIGTERM/SIGINT or the cancel flag) aborts the rollout in progress (kept for review) and
-records ``cancelled``. Exit codes as in :mod:`backend.jobs.harness`.
+(``model_id``, ``task``, ``episodes``, ``test_seed``, ``max_steps``, ``physics_seed``).
+Every rollout runs through a headless twin rig (:func:`models.evaluate.evaluate`) and is
+stored as a ``rollout`` episode with the model as its policy; progress is episodes done /
+episodes, the message says the last verdict, and ``result`` holds the success rate, the
+failures of the policy and of the twin counted apart (``policy_failures``,
+``twin_failures``: a rollout the twin failed is aborted with the error and the job goes
+on) and one row per rollout. Cancellation (SIGTERM/SIGINT or the cancel flag) aborts the
+rollout in progress (kept for review) and records ``cancelled``.
+Exit codes as in :mod:`backend.jobs.harness`.
 """
 
 from __future__ import annotations

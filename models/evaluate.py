@@ -1,16 +1,27 @@
-"""Evaluate a policy on the twin: rollouts at 10 Hz, each stored as a ``rollout`` episode.
+"""Evaluate a policy on the twin: rollouts through a rig, each stored as a ``rollout`` episode.
 
-For each test seed: reset the task at that seed (STS starting in visual mode, or in the
-policy's fixed mode when it has no mode output), then until the task's automatic check ends
-the episode (success, slam, slip) or 12 s pass: observe (wrist and STS images, relative
-pose and the 5 previous ones), act, step. Steps are recorded as the rig records them: the
-state after each 10 Hz period (pose, images, mode, ground truth) with the action applied in
-it (the capped 6-DoF delta and the commanded mode); the episode ends ``success`` or ``failure`` with
-the twin's reason. A non-finite action aborts the episode (kept for review) and counts as a
-failure of the policy. A failure of the twin itself (an exception while resetting, stepping
-or drawing: :class:`sim.errors.TwinFailure`) aborts that episode with the exception's text
-as its reason, keeps the steps recorded so far, counts as a *twin* failure (apart from the
-policy's) and the evaluation goes on with the next seed.
+Every rollout is the rig program :func:`models.rollout_program.rollout_program`, run on a
+:class:`backend.workflows.headless.HeadlessRig` (the twin, ticked as fast as it goes), so a
+batch evaluation records exactly what a live rollout in the studio records: F~ and the
+STS contact flag as the rig measured them, the mode the policy chose, the applied action,
+and the twin's ground truth beside them.
+
+For each test seed: reset the task at that seed (the STS takes its tactile reference,
+then starts in visual mode, or in the policy's fixed mode when it has no mode output),
+then until the task's automatic check ends the episode (success, slam, slip) or 12 s
+pass: observe, act, step. The episode ends ``success`` or ``failure`` with the twin's
+reason; a ``max_steps`` cut ends it ``unknown``.
+
+Three ways a rollout fails besides the check, each kept for review as an aborted episode:
+
+- the policy's action is not finite or is over the per-step caps, or its target leaves
+  the workspace: refused, the arm holds (a failure of the policy);
+- the arm leaves the safety limits (a safety fault): the rig is recovered for the next
+  seed (a failure of the policy);
+- the twin itself fails (an exception while resetting, stepping or drawing,
+  :class:`sim.errors.TwinFailure`): counted as a *twin* failure, apart from the policy's.
+
+The evaluation goes on with the next seed after each of them.
 """
 
 from __future__ import annotations
@@ -19,21 +30,15 @@ import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from backend import store as st
+from backend.rig.programs import ProgramCancelled
+from backend.workflows.headless import EpisodeFailed, HeadlessRig
 from models.errors import EvaluationCancelled
-from models.observations import PREV_REL_POSES, REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
-from models.poses import PoseHistory
-from models.rollout_program import initial_mode, rollout_settings
-from sim.contract import MODE_INDEX
-from sim.env import StsEnv
-from sim.errors import ActionError, SimError
+from models.rollout_program import rollout_program
 from sim.physics_domain import draw_and_apply
 
 log = logging.getLogger(__name__)
-CONTROL_DT_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -68,169 +73,62 @@ class EvalSummary:
         return sum(not r.success and not r.twin_failure for r in self.rollouts)
 
 
-def _pose(pos: np.ndarray, quat: np.ndarray) -> list[float]:
-    return [float(x) for x in np.concatenate([pos, quat])]
-
-
 def rollout(
-    env: StsEnv,
+    rig: HeadlessRig,
     policy: Policy,
+    task: str,
     seed: int,
-    store: st.Store | None = None,
     policy_id: int | None = None,
     max_steps: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     physics_seed: int | None = None,
 ) -> RolloutResult:
-    """Run one episode; record it in ``store`` when given. ``max_steps`` cuts it short
-    (outcome ``unknown``; for quick checks, not for success rates). ``should_stop`` is
-    checked every step: the episode is then aborted and EvaluationCancelled raised.
+    """Run one episode on ``rig`` (recorded when the rig has a store). ``max_steps`` cuts it
+    short (outcome ``unknown``; for quick checks, not for success rates). ``should_stop``
+    is checked every step: the episode is then aborted and EvaluationCancelled raised.
     ``physics_seed`` draws the twin's uncertain physics for this episode (recorded in its
     settings; :func:`sim.physics_domain.draw_and_apply`); None keeps the twin's."""
-    physics = draw_and_apply(env.twin, physics_seed, seed)
-    mode = initial_mode(policy)
+    twin = getattr(rig.backend, "twin", None)
+    physics = draw_and_apply(twin, physics_seed, seed) if twin is not None else None
     try:
-        obs, _info = env.reset(seed=seed, options={"sts_mode": mode})
-    except SimError as exc:  # the start pose could not be set up: no steps to keep
-        episode_id = _begin(store, env, policy, seed, policy_id, None, None, physics)
-        return _twin_failed(store, episode_id, seed, 0, exc)
-    start = np.concatenate([obs["tool_pos"], obs["tool_quat"]])
-    history = PoseHistory(start)
-    episode_id = _begin(
-        store,
-        env,
-        policy,
-        seed,
-        policy_id,
-        list(start),
-        [float(q) for q in env.twin.q()],
-        physics,
-    )
-    limit = max_steps if max_steps is not None else 10**9
-    steps = 0
-    try:
-        while True:
-            if should_stop is not None and should_stop():
-                raise EvaluationCancelled(f"cancelled at step {steps} of seed {seed}")
-            rel, prev = history.observe(np.concatenate([obs["tool_pos"], obs["tool_quat"]]))
-            inputs = {
-                WRIST_RGB: obs.get("wrist_rgb"),
-                STS_RGB: obs.get("sts_rgb"),
-                REL_POSE: rel,
-                PREV_REL_POSES: prev,
-            }
-            action = policy.act(inputs)
-            obs, _r, terminated, truncated, info = env.step(action)
-            if store is not None and episode_id is not None:
-                applied = np.concatenate(
-                    [info["applied_action"], action[MODE_INDEX : MODE_INDEX + 1]]
-                )
-                _record(store, episode_id, env, obs, applied, info["truth"], steps)
-            steps += 1
-            if terminated or truncated:
-                outcome = info["outcome"]
-                break
-            if steps >= limit:
-                outcome = None
-                break
-    except ActionError as exc:
-        log.warning("seed %d: policy action refused (%s); episode aborted", seed, exc)
-        if store is not None and episode_id is not None:
-            st.abort_episode(store, episode_id=episode_id, reason=f"action refused: {exc}")
-        return RolloutResult(seed, False, f"action refused: {exc}", steps, episode_id)
-    except SimError as exc:
-        return _twin_failed(store, episode_id, seed, steps, exc)
-    except BaseException as exc:
-        if store is not None and episode_id is not None:
-            if isinstance(exc, EvaluationCancelled):
-                why = "evaluation cancelled"
-            elif isinstance(exc, Exception):
-                why = f"evaluation failed: {type(exc).__name__}: {exc}"
-            else:
-                why = "interrupted"
-            st.abort_episode(store, episode_id=episode_id, reason=why)
-        raise
-    if outcome is None:
-        reason = f"stopped after {steps} steps (evaluation step limit)"
-        success = False
-        verdict = "unknown"
-    else:
-        success, reason = bool(outcome.success), outcome.reason
-        verdict = "success" if success else "failure"
-    if store is not None and episode_id is not None:
-        st.finish_episode(
-            store,
-            episode_id=episode_id,
-            outcome=verdict,
-            failure_reason=reason if verdict == "failure" else None,
-            notes="" if verdict == "failure" else reason,
+        res = rig.run(
+            rollout_program,
+            policy,
+            task,
+            seed,
+            policy_id=policy_id,
+            max_steps=max_steps,
+            physics=physics,
+            should_stop=should_stop,
+            name="rollout",
         )
-    return RolloutResult(seed, success, reason, steps, episode_id)
-
-
-def _begin(
-    store: st.Store | None,
-    env: StsEnv,
-    policy: Policy,
-    seed: int,
-    policy_id: int | None,
-    start: list[float] | None,
-    joints: list[float] | None,
-    physics: dict | None,
-) -> int | None:
-    if store is None:
-        return None
-    return st.begin_episode(
-        store,
-        kind="rollout",
-        task=env.spec.name,
-        start_tool_pose=start,
-        start_joints=joints,
-        seed=int(seed),
-        policy_id=policy_id,
-        settings=rollout_settings(policy, **({"physics": physics} if physics else {})),
-    ).id
-
-
-def _twin_failed(
-    store: st.Store | None, episode_id: int | None, seed: int, steps: int, exc: Exception
-) -> RolloutResult:
-    """Abort the rollout for a failure of the twin; the steps recorded so far stay."""
-    reason = f"twin failure: {exc}"
-    log.error("seed %d: %s (after %d steps); episode aborted, going on", seed, reason, steps)
-    if store is not None and episode_id is not None:
-        st.abort_episode(store, episode_id=episode_id, reason=reason)
-    return RolloutResult(seed, False, reason, steps, episode_id, twin_failure=True)
-
-
-def _record(
-    store: st.Store,
-    episode_id: int,
-    env: StsEnv,
-    obs: dict,
-    action: np.ndarray,
-    truth: dict,
-    index: int,
-) -> None:
-    """Append step ``index`` as the rig does: the state after the period, the action of it."""
-    images = {}
-    if "wrist_rgb" in obs:
-        images["wrist"] = obs["wrist_rgb"]
-    if "sts_rgb" in obs:
-        images["sts"] = obs["sts_rgb"]
-    st.append_step(
-        store,
-        episode_id=episode_id,
-        t=index * CONTROL_DT_S,
-        measured_pose=_pose(obs["tool_pos"], obs["tool_quat"]),
-        desired_pose=_pose(*env.twin.desired_pose()),
-        action=[float(a) for a in action],
-        joints=[float(q) for q in env.twin.q()],
-        sts_mode=obs["sts_mode"],
-        contact=bool(truth.get("handle_contact", False)),
-        ground_truth={k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in truth.items()},
-        images=images,
-    )
+    except EpisodeFailed as exc:
+        reason = f"twin failure: {exc.reason.removeprefix('the twin failed: ')}"
+        log.error(
+            "seed %d: %s (after %d steps); episode aborted, going on", seed, reason, exc.steps
+        )
+        return RolloutResult(seed, False, reason, exc.steps, exc.episode_id, twin_failure=True)
+    except ProgramCancelled:
+        fault = rig.core.fault
+        if fault is None:
+            raise
+        # the policy drove the arm out of the safety limits: its failure; the rig is
+        # made ready for the next seed (on the twin nothing physical needs inspecting)
+        ep = rig.core.recorder.last_aborted
+        rig.core.recover()
+        reason = f"safety fault: {fault['reason']}"
+        log.warning("seed %d: %s; episode aborted", seed, reason)
+        steps = 0 if ep is None else ep.steps
+        return RolloutResult(seed, False, reason, steps, None if ep is None else ep.id)
+    if res.cancelled:
+        raise EvaluationCancelled(f"cancelled at step {res.steps} of seed {seed}")
+    if res.aborted:
+        log.warning("seed %d: %s; episode aborted", seed, res.reason)
+    if res.outcome == "unknown":
+        reason = f"stopped after {res.steps} steps (evaluation step limit)"
+    else:
+        reason = res.reason or res.outcome
+    return RolloutResult(seed, res.outcome == "success", reason, res.steps, res.episode_id)
 
 
 def evaluate(
@@ -240,19 +138,20 @@ def evaluate(
     store: st.Store | None = None,
     policy_id: int | None = None,
     max_steps: int | None = None,
-    env: StsEnv | None = None,
+    rig: HeadlessRig | None = None,
     on_rollout: Callable[[RolloutResult], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     physics_seed: int | None = None,
 ) -> EvalSummary:
-    """Roll ``policy`` out once per seed on ``task`` (one twin, this thread only);
-    ``physics_seed`` as in :func:`rollout`."""
-    own = env is None
-    env = env if env is not None else StsEnv(task)
+    """Roll ``policy`` out once per seed on ``task`` through one rig (``rig``, or a
+    headless twin rig on ``store`` made here and closed after); ``physics_seed`` as in
+    :func:`rollout`."""
+    own = rig is None
+    rig = rig if rig is not None else HeadlessRig(store=store)
     results = []
     try:
         for seed in seeds:
-            r = rollout(env, policy, seed, store, policy_id, max_steps, should_stop, physics_seed)
+            r = rollout(rig, policy, task, seed, policy_id, max_steps, should_stop, physics_seed)
             log.info(
                 "%s seed %d: %s (%s, %d steps)",
                 task,
@@ -264,7 +163,10 @@ def evaluate(
             results.append(r)
             if on_rollout is not None:
                 on_rollout(r)
+    except KeyboardInterrupt:
+        rig.core.recorder.abort("interrupted")
+        raise
     finally:
         if own:
-            env.close()
+            rig.close()
     return EvalSummary(task, results)

@@ -21,6 +21,7 @@ or the step limit does; on hardware the operator's verdict decides (``verdict``)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,8 +46,9 @@ class RigRollout:
     episode_id: int | None
     steps: int
     outcome: str  # success / failure / unknown (hardware without a verdict)
-    reason: str | None
-    aborted: bool = False  # refused action: the episode was aborted
+    reason: str | None  # why it failed, or on success the check's words
+    aborted: bool = False  # refused action (or cancelled): the episode was aborted
+    cancelled: bool = False  # ended by ``should_stop``
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -55,6 +57,7 @@ class RigRollout:
             "outcome": self.outcome,
             "reason": self.reason,
             "aborted": self.aborted,
+            "cancelled": self.cancelled,
         }
 
 
@@ -85,9 +88,16 @@ def rollout_program(
     *,
     policy_id: int | None = None,
     max_steps: int | None = None,
+    physics: dict | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ):
     """Rig program: reset ``task`` at ``seed`` and let ``policy`` act until the episode
-    ends; returns a :class:`RigRollout` (see the module docstring)."""
+    ends; returns a :class:`RigRollout` (see the module docstring). ``max_steps`` cuts the
+    episode short (outcome ``unknown`` unless the check decided first); ``physics``, the
+    twin's drawn physics, is recorded in the episode's settings; ``should_stop`` is asked
+    every step, and when it says so the episode is aborted ("evaluation cancelled") and the
+    result says ``cancelled``. On a rig without a store nothing is
+    recorded (quick checks)."""
     spec = get_task(task)
     ctx.operator.accept("verdict")
     mode = initial_mode(policy)
@@ -100,18 +110,28 @@ def rollout_program(
     robot.set_sts_mode(mode)
     yield  # the first frame in the start mode
     history = PoseHistory(pose7(ctx.state))
-    ep = ctx.begin_episode(
-        kind="rollout",
-        task=task,
-        seed=int(seed),
-        policy_id=policy_id,
-        settings=rollout_settings(policy, through="rig"),
-    )
+    more: dict[str, Any] = {"through": "rig"}
+    if physics:
+        more["physics"] = physics
+    recording = ctx.store is not None
+    episode_id = None
+    if recording:
+        episode_id = ctx.begin_episode(
+            kind="rollout",
+            task=task,
+            seed=int(seed),
+            policy_id=policy_id,
+            settings=rollout_settings(policy, **more),
+        ).id
     limit = min(max_steps or MAX_STEPS, MAX_STEPS)
     judge = EpisodeJudge(spec)
     outcome, reason = "unknown", None
     steps = 0
     while steps < limit:
+        if should_stop is not None and should_stop():
+            if recording:
+                ctx.abort_episode("evaluation cancelled")
+            return RigRollout(episode_id, steps, "unknown", "evaluation cancelled", True, True)
         snap = ctx.state
         rel, prev = history.observe(pose7(snap))
         action = policy.act(
@@ -129,8 +149,9 @@ def rollout_program(
             applied = robot.apply_action(action[:ACTION_DELTA_DIM], strict=True)
         except SafetyError as exc:
             why = f"policy action refused at step {steps}: {exc}"
-            ctx.abort_episode(why)
-            return RigRollout(ep.id, steps, "failure", why, aborted=True)
+            if recording:
+                ctx.abort_episode(why)
+            return RigRollout(episode_id, steps, "failure", why, aborted=True)
         chosen = mode_of(action[MODE_INDEX]) if policy.spec.has_mode else mode
         if policy.spec.has_mode:
             robot.set_sts_mode(chosen)
@@ -143,16 +164,23 @@ def rollout_program(
         ctx.report(steps / limit, f"rolling out: step {steps} of at most {limit}")
         truth = ctx.state.truth
         if truth is not None:
-            verdict = judge.add(truth, final=steps >= limit)
+            # only the task's own time limit is final: a shorter cut leaves it unknown
+            verdict = judge.add(truth, final=steps >= MAX_STEPS)
             if verdict.done:
                 outcome = "success" if verdict.success else "failure"
-                reason = None if verdict.success else verdict.reason
+                reason = verdict.reason
                 break
-    outcome, reason, notes = with_verdict(ctx.operator.verdict, outcome, reason)
+    checked = reason
+    outcome, reason, notes = with_verdict(
+        ctx.operator.verdict, outcome, None if outcome == "success" else reason
+    )
+    if notes is None and outcome == "success":
+        notes = checked  # the check's words ("door fully open")
     if outcome == "unknown" and steps >= limit:
         notes = f"stopped after {steps} steps (the step limit)"
-    ctx.finish_episode(outcome=outcome, failure_reason=reason, notes=notes)
-    return RigRollout(ep.id, steps, outcome, reason)
+    if recording:
+        ctx.finish_episode(outcome=outcome, failure_reason=reason, notes=notes)
+    return RigRollout(episode_id, steps, outcome, reason if outcome != "success" else notes)
 
 
 @dataclass(frozen=True, kw_only=True)

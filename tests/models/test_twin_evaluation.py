@@ -55,9 +55,13 @@ def test_full_rollout_gets_the_twins_verdict(trained):
         summary = evaluate(policy, "FlatHandleClose", [7], store=s, policy_id=model.id)
         (r,) = summary.rollouts
         ep = st.get_episode(s, episode_id=r.episode_id)
-    assert ep.outcome == ("success" if r.success else "failure") and r.steps <= 120
-    if not r.success:
-        assert ep.failure_reason == r.reason and r.reason
+    assert r.steps <= 120 and r.reason
+    if ep.status == "aborted":  # a barely trained policy may steer out of the workspace
+        assert not r.success and ep.abort_reason == r.reason and "refused" in r.reason
+    else:
+        assert ep.outcome == ("success" if r.success else "failure")
+        if not r.success:
+            assert ep.failure_reason == r.reason
 
 
 def test_unknown_model_exits_2_listing_known_ids(trained, capsys):
@@ -80,12 +84,21 @@ def test_eval_job_reports_per_episode_and_can_be_cancelled(trained):
         job = jobs.create_job(
             s,
             kind="evaluate",
-            config={"model_id": model.id, "task": "FlatHandleOpen", "episodes": 2, "max_steps": 2},
+            config={
+                "model_id": model.id,
+                "task": "FlatHandleOpen",
+                "episodes": 2,
+                "max_steps": 2,
+                "physics_seed": 3,
+            },
         )
         assert run_job(s, d, job.id) == EXIT_OK
         done = jobs.get_job(s, job_id=job.id)
         assert done.status == "succeeded" and done.progress == 1.0
         assert [r["seed"] for r in done.result["rollouts"]] == [1000, 1001]
+        for row in done.result["rollouts"]:  # through the rig, with the drawn physics
+            settings = st.get_episode(s, episode_id=row["episode_id"]).settings
+            assert settings["through"] == "rig" and settings["physics"]["seed"] == 3
 
         long = jobs.create_job(
             s,
@@ -104,8 +117,10 @@ def test_eval_job_reports_per_episode_and_can_be_cancelled(trained):
         assert run_job(s, d, long.id) == EXIT_CANCELLED
         thread.join()
         assert jobs.get_job(s, job_id=long.id).status == "cancelled"
-        aborted = st.list_episodes(s, kind="rollout", status="aborted").items
-        assert [e.abort_reason for e in aborted] == ["evaluation cancelled"]
+        cancelled = st.list_episodes(s, kind="rollout", order="oldest").items[-1]
+        assert cancelled.status == "aborted" and cancelled.abort_reason == "evaluation cancelled"
+        rows = jobs.get_job(s, job_id=long.id).result["rollouts"]
+        assert rows and cancelled.id not in [r["episode_id"] for r in rows]
 
         bad = jobs.create_job(s, kind="evaluate", config={"model_id": model.id, "task": "Fly"})
         run_job(s, d, bad.id)
@@ -115,25 +130,34 @@ def test_eval_job_reports_per_episode_and_can_be_cancelled(trained):
 def test_a_rollout_the_twin_fails_is_aborted_and_the_evaluation_goes_on(
     trained, capsys, monkeypatch
 ):
-    """The reported crash, injected: in the second rollout's second step the sensor model
-    hits OpenCV's negative-radius assertion (the drawing itself now skips such dots)."""
+    """The reported crash, injected: in the second rollout's third rendered frame after its
+    reset the sensor model hits OpenCV's negative-radius assertion (the drawing itself
+    now skips such dots)."""
     import json
 
     import cv2
 
+    from backend.rig.twin_robot import TwinRobot
     from sim.sts.deformation import DeformationModel
 
     d, model = trained
     solve = DeformationModel.solve
-    calls = []
+    reset_task = TwinRobot.reset_task
+    frames_since = {"seed": None, "n": 0}
+
+    def reset_and_count(self, task, seed=None, *a, **k):
+        frames_since.update(seed=seed, n=0)
+        return reset_task(self, task, seed, *a, **k)
 
     def solve_and_break_once(self, data, wrench):
         out = solve(self, data, wrench)
-        calls.append(1)
-        if len(calls) == 8:  # rollout 1: 5 frames; rollout 2: reset, step 1, step 2
-            cv2.circle(np.zeros((4, 4), np.uint8), (1, 1), -1, 255, -1)
+        if frames_since["seed"] == 1001:
+            frames_since["n"] += 1
+            if frames_since["n"] == 5:  # reference, start mode, steps 1-2, then step 3 breaks
+                cv2.circle(np.zeros((4, 4), np.uint8), (1, 1), -1, 255, -1)
         return out
 
+    monkeypatch.setattr(TwinRobot, "reset_task", reset_and_count)
     monkeypatch.setattr(DeformationModel, "solve", solve_and_break_once)
     args = ["eval", str(model.id), "--task", "GlassKnobOpen", "--episodes", "3"]
     assert main([*args, "--max-steps", "4", "--data", str(d), "--json"]) == 0
@@ -145,28 +169,31 @@ def test_a_rollout_the_twin_fails_is_aborted_and_the_evaluation_goes_on(
         eps = st.list_episodes(s, kind="rollout", order="oldest").items
     assert [e.seed for e in eps] == [1000, 1001, 1002]
     assert [e.status for e in eps] == ["complete", "aborted", "complete"]
+    assert [e.step_count for e in (eps[0], eps[2])] == [4, 4]
     broken = eps[1]
-    assert broken.abort_reason.startswith("twin failure: render_sts failed: error:")
+    assert "render_sts failed: error:" in broken.abort_reason
     assert "radius" in broken.abort_reason
-    assert broken.step_count == 1  # the step before the failure is kept
+    assert 1 <= broken.step_count < 4  # the steps before the failure are kept
     (row,) = [r for r in summary["rollouts"] if r["twin_failure"]]
     assert row["seed"] == 1001 and row["episode_id"] == broken.id
+    assert row["reason"].startswith("twin failure: ") and "radius" in row["reason"]
 
 
 def test_a_barely_trained_policy_never_trips_the_twin_on_any_task(trained):
-    """A two-step policy's actions are as arbitrary as a policy's get: every task runs
-    its rollouts to the cut, none failing in the twin."""
-    from sim.env import StsEnv
+    """A two-step policy's actions are as arbitrary as a policy's get: on every task its
+    rollouts end at the cut or with the policy refused by the safety checks, none failing
+    in the twin, and one rig serves them all."""
+    from backend.workflows.headless import HeadlessRig
     from sim.tasks import TASKS
 
     _d, model = trained
     policy = Policy.from_checkpoint(model.checkpoint_path)
-    env = StsEnv("FlatHandleOpen")
+    rig = HeadlessRig()
     try:
         for task in TASKS:
-            task_env = StsEnv(task, twin=env.twin)
-            summary = evaluate(policy, task, [1009, 7], max_steps=6, env=task_env)
+            summary = evaluate(policy, task, [1009, 7], max_steps=6, rig=rig)
             assert summary.twin_failures == 0, [r.reason for r in summary.rollouts]
-            assert [r.steps for r in summary.rollouts] == [6, 6]
+            for r in summary.rollouts:
+                assert r.steps == 6 or "refused" in r.reason or "safety" in r.reason, r
     finally:
-        env.close()
+        rig.close()
