@@ -235,6 +235,9 @@ class RigCore:
             task=self.task,
             seed=self.seed,
             resets=self.robot.resets,
+            external_wrench=(
+                None if state.external_wrench is None else np.asarray(state.external_wrench, float)
+            ),
             fault=self.fault,
             lease=self.lease.info().to_dict(),
             recording=self.recording_info(),

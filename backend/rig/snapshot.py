@@ -88,6 +88,9 @@ class Snapshot:
     realtime: bool
     tick_ms: float
     resets: int = 0  # scene resets so far (a view follows a reset even to the same task)
+    #: (6,) the robot's estimated external wrench at the tool, tool frame (N, Nm); None on
+    #: the twin and on hardware that gives none (F~ is the STS's own estimate)
+    external_wrench: np.ndarray | None = None
     _encoded: dict[tuple[str, str], bytes] = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -120,6 +123,9 @@ class Snapshot:
             "freedrive": self.freedrive,
             "sts_mode": self.sts_mode,
             "wrench": None if self.wrench is None else self.wrench.tolist(),
+            "external_wrench": (
+                None if self.external_wrench is None else self.external_wrench.tolist()
+            ),
             "contact": self.contact,
             "sts_reference": self.sts_reference,
             "truth": to_jsonable(self.truth),

@@ -97,6 +97,9 @@ def test_state_carries_the_estimated_external_wrench(rig: Rig, arm: FakeArm) -> 
     assert state.external_wrench is not None
     assert np.allclose(state.external_wrench, arm.wrench)
     assert state.extra["robot_mode"] == "kMove"
+    snap = rig.wait_ticks(2)  # ... and so does every snapshot (GET /rig/state)
+    assert np.allclose(snap.external_wrench, arm.wrench)
+    assert snap.to_json()["external_wrench"] == pytest.approx(list(arm.wrench))
 
 
 def test_reset_moves_in_joint_space_to_the_start_joints(rig: Rig, arm: FakeArm) -> None:

@@ -69,6 +69,9 @@ def test_serve_on_the_panda_teaches_replays_and_keeps_the_box(http: httpx.Client
     arm = fake_panda_py.ARMS[HOST]
     state = _next_state(http)
     assert state["kind"] == "hardware"
+    arm.wrench = [0.5, 0.0, -3.0, 0.0, 0.1, 0.0]  # the robot's own estimate, over HTTP too
+    assert _next_state(http)["external_wrench"] == pytest.approx(arm.wrench)
+    arm.wrench = [0.0] * 6
 
     # teach: start joints, freedrive, record while someone moves the arm by hand
     _post(http, "/rig/reset", {"task": "FlatHandleOpen"})

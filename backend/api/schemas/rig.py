@@ -155,6 +155,11 @@ class StateOut(BaseModel):
     freedrive: bool
     sts_mode: str
     wrench: list[float] | None = Field(description="F~ (Fx, Fy, Fz, tau_z), tactile mode")
+    external_wrench: list[float] | None = Field(
+        None,
+        description="the robot's estimated external wrench at the tool, tool frame "
+        "(Fx, Fy, Fz N, Tx, Ty, Tz Nm); hardware that gives one (a Panda), else null",
+    )
     contact: bool
     sts_reference: bool
     truth: dict[str, Any] | None
