@@ -24,4 +24,17 @@ COMMANDS = [
         run="models.bench:run",
         help="time training (samples/s, loader share) and inference per profile",
     ),
+    Command(
+        name="experiment run",
+        config="models.experiments.cli:ExperimentRunConfig",
+        run="models.experiments.cli:run",
+        help="run an experiment grid (train + evaluate per cell) locally or on Ray; resumable",
+        twin=True,
+    ),
+    Command(
+        name="experiment report",
+        config="models.experiments.cli:ExperimentReportConfig",
+        run="models.experiments.cli:report",
+        help="an experiment's table, the paper's comparisons and figures",
+    ),
 ]

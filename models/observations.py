@@ -28,6 +28,11 @@ OBSERVATION_SETS: dict[str, tuple[str, ...]] = {
     "no-sts": (WRIST_RGB, REL_POSE, PREV_REL_POSES),
     "no-wrist": (STS_RGB, REL_POSE, PREV_REL_POSES),
     "no-pose": (WRIST_RGB, STS_RGB),
+    # the paper's names for its ablations (section 9): the pose is the relative pose with
+    # its history, as in "all"
+    "wrist+pose": (WRIST_RGB, REL_POSE, PREV_REL_POSES),
+    "sts+pose": (STS_RGB, REL_POSE, PREV_REL_POSES),
+    "wrist": (WRIST_RGB,),
 }
 
 

@@ -18,4 +18,7 @@ def _launcher(kind: str) -> Callable[[st.Store, Mapping[str, Any]], st.Job]:
     return launch_kind
 
 
-JOB_LAUNCHERS = {kind: _launcher(kind) for kind in JOB_MODULES}
+#: an experiment's cells are started by the experiment (``sts-studio experiment run``), not
+#: one by one over HTTP
+NOT_OFFERED = ("experiment-cell",)
+JOB_LAUNCHERS = {kind: _launcher(kind) for kind in JOB_MODULES if kind not in NOT_OFFERED}

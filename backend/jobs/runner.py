@@ -7,8 +7,9 @@ The backend starts job modules by name and never imports them (``models`` depend
 the backend, not the other way round). A reaper thread per job waits for the process
 and marks a job that died without reporting as failed, with its exit code.
 
-A distributed engine (e.g. Ray) would implement the same two calls, :func:`launch` and
-:func:`cancel`, for sweeps.
+An experiment's cells are jobs too: its local executor starts them here a few at a time
+(:func:`start`), its Ray executor runs the same job function in Ray tasks
+(:mod:`models.experiments.executors`).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ JOB_MODULES: dict[str, str] = {
     "variants": "backend.workflows.variants_job",
     "export": "backend.interop.job",
     "import": "backend.interop.job",
+    "experiment-cell": "models.experiments.cell_job",
 }
 
 EXIT_MEANING = {0: "succeeded", 1: "failed", 2: "bad config or unknown job", 3: "cancelled"}
@@ -56,30 +58,48 @@ def launch(
         raise st.InvalidValue(
             "kind", f"unknown job kind {kind!r}; valid kinds: {', '.join(sorted(JOB_MODULES))}"
         )
-    data = data_dir or data_dir_of(store)
     job = st.create_job(store, kind=kind, config=dict(config))
+    start(store, job, data_dir=data_dir)
+    return st.get_job(store, job_id=job.id)
+
+
+def start(
+    store: st.Store, job: st.Job, *, data_dir: Path | None = None, threads: int | None = None
+) -> subprocess.Popen:
+    """Start the process of a queued job (``launch`` creates and starts; an experiment
+    creates its cells' jobs first and starts them as workers free up). ``threads``: the
+    job's thread count (default: the cores the studio leaves)."""
+    data = data_dir or data_dir_of(store)
     logs = data / "jobs"
     logs.mkdir(parents=True, exist_ok=True)
     log_path = logs / f"job-{job.id}.log"
     # fewer threads than cores and a lower priority: the studio beside it keeps its tick
-    env = job_environment(os.environ, threads=job_threads())
+    env = job_environment(os.environ, threads=threads or job_threads())
     env.setdefault("MUJOCO_GL", "egl")
     env["STS_STUDIO_JOB_STDERR_IS_LOG"] = "1"  # its stderr already goes to the log file
     with open(log_path, "ab") as out:
         proc = subprocess.Popen(
-            [sys.executable, "-m", JOB_MODULES[kind], "--job-id", str(job.id), "--data", str(data)],
+            [
+                sys.executable,
+                "-m",
+                JOB_MODULES[job.kind],
+                "--job-id",
+                str(job.id),
+                "--data",
+                str(data),
+            ],
             stdout=out,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
             start_new_session=True,  # its own process group: cancel stops it and its children
             env=env,
         )
-    job = st.update_job(store, job_id=job.id, pid=proc.pid, log_path=str(log_path))
+    st.update_job(store, job_id=job.id, pid=proc.pid, log_path=str(log_path))
     threading.Thread(
         target=_reap, args=(store, job.id, proc), name=f"job-{job.id}-reaper", daemon=True
     ).start()
-    log.info("job %d (%s) started as pid %d, log %s", job.id, kind, proc.pid, log_path)
-    return job
+    log.info("job %d (%s) started as pid %d, log %s", job.id, job.kind, proc.pid, log_path)
+    return proc
 
 
 def _reap(store: st.Store, job_id: int, proc: subprocess.Popen) -> None:
