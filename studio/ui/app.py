@@ -40,6 +40,7 @@ PANELS: tuple[tuple[str, str, str], ...] = (
     ("Train", "brain", "studio.ui.train:TrainPanel"),
     ("Evaluate", "chart-bar", "studio.ui.evaluate:EvaluatePanel"),
     ("Review", "list-search", "studio.ui.review:ReviewPanel"),
+    ("Experiments", "table", "studio.ui.experiments:ExperimentsPanel"),
 )
 
 
