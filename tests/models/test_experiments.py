@@ -89,6 +89,40 @@ def test_the_ray_executor_runs_cells_for_real(data):
         assert groups["fm"]["seeds"] == 2 and groups["fm"]["ci95"] is not None
 
 
+def test_cancelling_the_experiment_job_cancels_its_cells(data):
+    """A cancel through the job system (the flag ``POST /jobs/{id}/cancel`` sets) stops
+    the run: the running cell stops at its next check, the queued ones never start."""
+    import threading
+    import time
+
+    spec = dataclasses.replace(preset("smoke"), seeds=(3, 4, 5))
+    out: dict = {}
+
+    def run() -> None:
+        with st.Store.open_in(data, recover=False) as s:
+            out["report"] = run_experiment(s, data, spec, workers=1, say=lambda _m: None)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    with st.Store.open_in(data, recover=False) as s:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            cells = [j for j in cell_jobs(s, "smoke").values() if j.config["cell"]["seed"] >= 3]
+            if any(j.status == "running" for j in cells):
+                break
+            time.sleep(0.2)
+        (exp,) = [
+            j for j in store_jobs.list_jobs(s, kind="experiment").items if j.status == "running"
+        ]
+        store_jobs.request_cancel(s, job_id=exp.id)
+        thread.join(120)
+        assert not thread.is_alive()
+        assert store_jobs.get_job(s, job_id=exp.id).status == "cancelled"
+        cells = [j for j in cell_jobs(s, "smoke").values() if j.config["cell"]["seed"] >= 3]
+        assert len(cells) == 6 and all(j.status in ("cancelled", "succeeded") for j in cells)
+        assert sum(j.status == "cancelled" for j in cells) >= 4
+
+
 def test_a_failing_cell_is_reported_and_the_others_finish(data, capsys):
     spec = dataclasses.replace(preset("smoke"), name="smoke-fail")
     from models.experiments.data import prepare
