@@ -79,6 +79,62 @@ def check_variants(store: st.Store, config: Mapping[str, Any]) -> list[str]:
     ]
 
 
+def experiment_config(config: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """An experiment job's config with ``preset`` expanded into its ``spec``, and the
+    problems with it (``spec`` or ``preset``; ``executor``, ``workers``)."""
+    from models.experiments.executors import EXECUTORS
+    from models.experiments.spec import ExperimentSpec, preset
+    from sim.configs import ConfigError
+
+    known = {"spec", "preset", "name", "executor", "workers", "address", "retry_failed"}
+    problems = [
+        f"unknown key {k!r}; valid keys: {', '.join(sorted(known))}"
+        for k in config
+        if k not in known
+    ]
+    spec = None
+    try:
+        if ("spec" in config) == ("preset" in config):
+            problems.append("give either spec (the fields of a spec) or preset (a name)")
+        elif "preset" in config:
+            overrides = {"name": config["name"]} if config.get("name") else {}
+            spec = preset(config["preset"], **overrides)
+        else:
+            spec = ExperimentSpec.from_dict(config["spec"])
+    except ConfigError as exc:
+        problems += [f"{f} {p}" for f, p in exc.problems] if exc.problems else [str(exc)]
+    executor = config.get("executor", "local")
+    if executor not in EXECUTORS:
+        problems.append(
+            f"executor {executor!r} is not valid; valid executors: {', '.join(EXECUTORS)}"
+        )
+    workers = config.get("workers")
+    if workers is not None and (
+        not isinstance(workers, int) or isinstance(workers, bool) or not 1 <= workers <= 256
+    ):
+        problems.append(f"workers {workers!r} is not valid; give 1 to 256")
+    out: dict[str, Any] = {
+        "spec": spec.to_dict() if spec is not None else None,
+        "executor": executor,
+        "workers": workers,
+        "address": config.get("address"),
+        "retry_failed": bool(config.get("retry_failed", False)),
+    }
+    return out, problems
+
+
+def _launch_experiment(launch: Callable[..., st.Job]) -> Callable[..., st.Job]:
+    def launch_experiment(store: st.Store, config: Mapping[str, Any]) -> st.Job:
+        if not isinstance(config, Mapping):
+            raise st.InvalidValue("config", "an experiment job's config must be a JSON object")
+        expanded, problems = experiment_config(config)
+        if problems:
+            raise st.InvalidValue("config", "experiment job refused: " + "; ".join(problems))
+        return launch(store, expanded)
+
+    return launch_experiment
+
+
 CHECKS: dict[str, Check] = {
     "train": check_train,
     "evaluate": check_evaluate,
@@ -105,3 +161,4 @@ JOB_LAUNCHERS = {
     kind: checked(kind, launch, CHECKS[kind]) if kind in CHECKS else launch
     for kind, launch in BACKEND_LAUNCHERS.items()
 }
+JOB_LAUNCHERS["experiment"] = _launch_experiment(BACKEND_LAUNCHERS["experiment"])

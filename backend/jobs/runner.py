@@ -37,6 +37,7 @@ JOB_MODULES: dict[str, str] = {
     "variants": "backend.workflows.variants_job",
     "export": "backend.interop.job",
     "import": "backend.interop.job",
+    "experiment": "models.experiments.job",
     "experiment-cell": "models.experiments.cell_job",
 }
 

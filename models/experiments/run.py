@@ -157,9 +157,11 @@ def run_experiment(
     retry_failed: bool = False,
     say: Callable[[str], None] = print,
     should_stop: Callable[[], bool] | None = None,
+    job_id: int | None = None,
 ) -> dict[str, Any]:
     """Run ``spec`` to its report (see the module docstring); returns the report with
-    ``job_id`` (the experiment's job), ``ran``, ``skipped`` and ``wall_s``."""
+    ``job_id`` (the experiment's job), ``ran``, ``skipped`` and ``wall_s``. ``job_id``:
+    the experiment job this run is (an ``experiment`` job process), else one is made."""
     from backend.jobs.harness import CancelWatch
 
     if executor not in executors.EXECUTORS:
@@ -168,11 +170,14 @@ def run_experiment(
         )
     t0 = time.perf_counter()
     workers = workers or executors.default_workers()
-    exp = store_jobs.create_job(
-        store,
-        kind=EXPERIMENT_KIND,
-        config={"spec": spec.to_dict(), "executor": executor, "workers": workers},
-    )
+    if job_id is None:
+        exp = store_jobs.create_job(
+            store,
+            kind=EXPERIMENT_KIND,
+            config={"spec": spec.to_dict(), "executor": executor, "workers": workers},
+        )
+    else:
+        exp = store_jobs.get_job(store, job_id=job_id)
     store_jobs.update_job(
         store, job_id=exp.id, status="running", pid=os.getpid(), message="preparing the data"
     )

@@ -94,6 +94,15 @@ class ExperimentsPanel:
     def __init__(self, session: UiSession) -> None:
         self.session = session
         gui = session.gui
+        from models.experiments.executors import EXECUTORS
+        from models.experiments.spec import PRESETS
+
+        with gui.add_folder("Run a preset", expand_by_default=False):
+            self.preset = gui.add_dropdown("Preset", tuple(PRESETS), initial_value="smoke")
+            self.preset_about = gui.add_markdown(PRESETS["smoke"].description)
+            self.executor = gui.add_dropdown("Executor", EXECUTORS, initial_value="local")
+            self.run = gui.add_button("Run experiment", color="green")
+            self.run_error = gui.add_markdown("")
         names = experiment_names(session.store) or (NO_EXPERIMENTS,)
         self.experiment = gui.add_dropdown("Experiment", names, initial_value=names[0])
         self.refresh = gui.add_button("Refresh experiments")
@@ -116,6 +125,10 @@ class ExperimentsPanel:
         self.experiment.on_update(lambda e: self.poll(force=True) if e.client else None)
         self.cancel.on_click(lambda _: self._cancel())
         self.open.on_click(lambda _: self._open())
+        self.run.on_click(lambda _: self._run())
+        self.preset.on_update(
+            lambda _: setattr(self.preset_about, "content", PRESETS[self.preset.value].description)
+        )
         self.poll(force=True)
 
     # ------------------------------------------------------------ actions
@@ -124,6 +137,31 @@ class ExperimentsPanel:
         current = self.experiment.value
         self.experiment.options = names
         self.experiment.value = current if current in names else names[0]
+        self.poll(force=True)
+
+    def _run(self) -> None:
+        from studio.ui.jobs_view import launcher_for, not_available
+
+        launch = launcher_for(self.session, "experiment")
+        if launch is None:
+            self.run_error.content = (
+                f"**Not available**: {not_available(self.session, 'experiment')}"
+            )
+            return
+        try:
+            job = launch(
+                self.session.store,
+                {"preset": str(self.preset.value), "executor": str(self.executor.value)},
+            )
+        except Exception as exc:
+            self.run_error.content = f"**Not started**: {html.escape(str(exc))}"
+            return
+        self.run_error.content = ""
+        name = job.config["spec"]["name"]
+        self.session.notify("Experiment", f"{name}: started as job {job.id}")
+        self.refresh_list()
+        if name in self.experiment.options:
+            self.experiment.value = name
         self.poll(force=True)
 
     def _cancel(self) -> None:

@@ -43,3 +43,25 @@ def test_unknown_dataset_profile_and_observations_are_422_listing_the_valid_ones
         code, detail = _post(s, {"dataset": "demos", "observations": "all", "steps": steps})
         assert code == 422 and "steps" in detail and "1 to 1000000" in detail, steps
     assert s.http.get("/jobs").json()["total"] == 0  # nothing was created
+
+
+def test_an_experiment_job_is_checked_and_its_preset_expanded(s: Served):
+    def post(config: dict) -> tuple[int, str]:
+        r = s.http.post("/jobs", json={"kind": "experiment", "config": config})
+        return r.status_code, r.json()["detail"] if r.status_code != 201 else ""
+
+    before = s.http.get("/jobs").json()["total"]
+    code, detail = post({"preset": "paper-everything"})
+    assert code == 422 and "valid presets: paper-fm, paper-modalities" in detail
+    code, detail = post({"preset": "smoke", "executor": "slurm", "workers": 0})
+    assert code == 422 and "valid executors: local, ray" in detail and "1 to 256" in detail
+    code, detail = post({"spec": {"name": "x", "tasks": ["Fly"], "demos": [5], "test_seed": 3}})
+    assert code == 422 and "valid tasks: FlatHandleOpen" in detail
+    code, detail = post({"spec": {"name": "x"}, "preset": "smoke"})
+    assert code == 422 and "either spec" in detail
+    code, detail = post({"preset": "smoke", "colour": "red"})
+    assert code == 422 and "unknown key 'colour'" in detail
+    # an experiment's cells are started by the experiment, not one by one
+    r = s.http.post("/jobs", json={"kind": "experiment-cell", "config": {}})
+    assert r.status_code == 422 and "experiment" in r.json()["detail"]
+    assert s.http.get("/jobs").json()["total"] == before  # nothing was created

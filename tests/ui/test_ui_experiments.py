@@ -1,6 +1,6 @@
-"""The Experiments tab follows a real experiment run: the grid's cells with their status,
-the results with the FM comparison and the figures once it is done, and a cell's rollout
-opened in Review."""
+"""The Experiments tab runs a preset as a real experiment job and follows it: the grid's
+cells with their status, the results with the FM comparison and the figures once it is
+done, and a cell's rollout opened in Review."""
 
 from __future__ import annotations
 
@@ -12,25 +12,34 @@ from backend import store as st
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-def test_the_experiments_tab_shows_the_grid_results_and_rollouts(open_page, ui_studio):
-    from models.experiments.run import run_experiment
-    from models.experiments.spec import preset
+def test_the_experiments_tab_runs_a_preset_and_shows_its_results(open_page, ui_studio):
+    from models.experiments.run import cell_jobs, experiment_jobs
 
     studio = ui_studio[0]
-    page = open_page()  # open before the run: the tab must pick the experiment up
-    report = run_experiment(studio.store, studio.data_dir, preset("smoke"), say=lambda _m: None)
-    assert report["succeeded"] == 2
+    page = open_page()
     tab(page, "Experiments")
-    click(page, "Refresh experiments")
-    choose(page, "Experiment", "smoke")
+    wait_text(page, "Run a preset", timeout=30)
+    page.get_by_text("Run a preset").click()
+    choose(page, "Preset", "smoke")
+    click(page, "Run experiment")
+    wait_until(lambda: experiment_jobs(studio.store, "smoke"), 30, "the experiment job")
+    (run,) = experiment_jobs(studio.store, "smoke")
+    assert run.config["spec"]["name"] == "smoke" and run.config["executor"] == "local"
+    wait_text(page, "smoke", timeout=30)
+    wait_until(
+        lambda: st.get_job(studio.store, job_id=run.id).status in ("succeeded", "failed"),
+        600,
+        "the smoke experiment to end",
+    )
+    assert st.get_job(studio.store, job_id=run.id).status == "succeeded"
     wait_text(page, "2/2 cells succeeded", timeout=30)
     wait_text(page, "FM − no-FM", timeout=30)  # the results, once no cell runs
     wait_until(lambda: page.locator("img").count() >= 2, 30, "the success and timing figures")
     shot(page, "experiments")
-    rollout = report["cells"][0]["rollout_episodes"][0]
+    jobs = cell_jobs(studio.store, "smoke")
+    rollout = next(iter(jobs.values())).result["rollouts"][0]["episode_id"]
     choose(page, "Rollout", f"#{rollout} ")
     click(page, "Open in Review")
     tab(page, "Review")
     wait_text(page, f"Episode {rollout}", timeout=30)
-    ep = st.get_episode(studio.store, episode_id=rollout)
-    assert ep.kind == "rollout"
+    assert st.get_episode(studio.store, episode_id=rollout).kind == "rollout"
