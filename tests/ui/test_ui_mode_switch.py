@@ -10,7 +10,17 @@ import re
 import time
 
 import pytest
-from ui_helpers import choose, click, scripted_demo, shot, tab, viser_client, wait_text
+from ui_helpers import (
+    button,
+    choose,
+    click,
+    scripted_demo,
+    shot,
+    tab,
+    viser_client,
+    wait_text,
+    wait_until,
+)
 
 from backend import store as st
 from backend.workflows.service import copied_switch
@@ -100,3 +110,76 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     assert [s.mode_label for s in st.get_steps(store, episode_id=replay.id)].index(
         "tactile"
     ) == switched  # the committed replay itself is unchanged
+
+
+def test_a_switch_corrected_in_review_is_used_by_a_variants_re_replay(open_page, ui_studio):
+    """Whatever the press timing: the operator presses Mode switch during a replay, moves
+    the switch in Review on the scrubbed timeline, and a variants job re-replays the demo
+    switching at the corrected step (a real job process)."""
+    studio, service = ui_studio
+    store = studio.store
+    page, session = viser_client(service.app, open_page)
+    click(page, "Take control")
+    wait_text(page, "You hold control")
+    raw = scripted_demo(page, store)
+    speed = studio.rig.config.speed
+    studio.rig.config = dataclasses.replace(studio.rig.config, speed=1.0)  # a person's pace
+    try:
+        tab(page, "Replay")
+        choose(page, "Replay speed (twin)", "1x")
+        click(page, "Refresh list")
+        choose(page, "Raw demo", f"#{raw.id} ")
+        click(page, "Start replay")
+        wait_text(page, "count-in", timeout=30)
+        switch = button(page, "Mode switch")
+        wait_until(switch.is_enabled, 60, "the count-in to end")
+        page.wait_for_timeout(1000)  # a second into the replay: a switch after visual steps
+        switch.click()
+        wait_text(page, "Press landed at step", timeout=60)
+        page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
+            visible=True
+        ).first.wait_for(timeout=120_000)
+    finally:
+        studio.rig.config = dataclasses.replace(studio.rig.config, speed=speed)
+    click(page, "Keep")
+    replay = st.list_episodes(store, kind="replay", parent_id=raw.id, limit=1).items[0]
+    switched = st.effective_switch_step(store, episode_id=replay.id)
+    assert switched is not None
+    target = switched + 3 if switched + 3 < replay.step_count else max(0, switched - 3)
+
+    tab(page, "Review")
+    choose(page, "Kind", "replay")
+    click(page, "Search (failed first)")
+    choose(page, "Episode", f"#{replay.id} ")
+    wait_text(page, f"recorded switch: step {switched}", timeout=30)
+    slider = page.get_by_role("slider").filter(visible=True).first
+    slider.focus()
+    slider.press("Home")
+    for _ in range(target):
+        slider.press("ArrowRight")
+    wait_text(page, f"step {target} · t", timeout=30)
+    click(page, "Set the mode switch to this step")
+    wait_text(page, f"corrected to step {target} by {session.client_id}", timeout=30)
+    (c,) = st.label_corrections(store, episode_id=replay.id)
+    assert (c.switch_step, c.recorded_step, c.corrected_by) == (target, switched, session.client_id)
+
+    # the variants job (as POST /jobs starts it) re-replays from the corrected label
+    st.create_dataset(store, name="corrected", episode_ids=[replay.id])
+    job = studio.job_launchers["variants"](
+        store, {"dataset": "corrected", "variant": "no_fm", "out": "corrected-nofm"}
+    )
+    deadline = time.monotonic() + 300
+    while st.get_job(store, job_id=job.id).status not in ("succeeded", "failed", "cancelled"):
+        assert time.monotonic() < deadline, "the variants job did not end"
+        time.sleep(0.5)
+    done = st.get_job(store, job_id=job.id)
+    assert done.status == "succeeded", done.message
+    again = [
+        e
+        for e in st.list_episodes(store, kind="replay", parent_id=raw.id, limit=10).items
+        if e.id != replay.id
+    ]
+    assert len(again) == 1
+    labels = [s.mode_label for s in st.get_steps(store, episode_id=again[0].id)]
+    assert labels.index("tactile") == target  # switched where the correction says
+    assert again[0].settings["label_source"] == "copy"
