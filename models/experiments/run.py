@@ -21,6 +21,7 @@ from typing import Any
 
 from backend import store as st
 from backend.store import jobs as store_jobs
+from backend.store.procs import is_running
 from models.experiments import executors
 from models.experiments.cell_job import JOB_KIND as CELL_KIND
 from models.experiments.data import ExperimentCancelled, dataset_name, prepare
@@ -82,18 +83,6 @@ def latest_spec(store: st.Store, name: str) -> ExperimentSpec:
     return ExperimentSpec.from_dict(runs[0].config["spec"])
 
 
-def _alive(pid: int | None) -> bool:
-    if not pid:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _cell_config(spec: ExperimentSpec, cell, key: str) -> dict[str, Any]:
     return {
         "experiment": spec.name,
@@ -139,7 +128,7 @@ def plan(store: st.Store, spec: ExperimentSpec, *, retry_failed: bool = False) -
             out["done"].append(key)
         elif job.status in ("failed", "cancelled"):
             out["run" if retry_failed else "failed"].append(key)
-        elif _alive(job.pid) and job.status == "running":
+        elif is_running(job.pid) and job.status == "running":
             out["running"].append(key)
         else:  # queued or running, left by a run that died
             out["run"].append(key)

@@ -28,6 +28,23 @@ from backend.workflows.service import copied_switch
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
+def correct_in_review(page, replay_id: int, switched: int, target: int, who: str) -> None:
+    """In Review: open the replay, scrub to ``target`` and set the mode switch there."""
+    tab(page, "Review")
+    choose(page, "Kind", "replay")
+    click(page, "Search (failed first)")
+    choose(page, "Episode", f"#{replay_id} ")
+    wait_text(page, f"recorded switch: step {switched}", timeout=30)
+    slider = page.get_by_role("slider").filter(visible=True).first
+    slider.focus()
+    slider.press("Home")
+    for _ in range(target):
+        slider.press("ArrowRight")
+    wait_text(page, f"step {target} · t", timeout=30)
+    click(page, "Set the mode switch to this step")
+    wait_text(page, f"corrected to step {target} by {who}", timeout=30)
+
+
 @pytest.mark.xfail(
     reason="issue 17 open: the STS contact cue reaches a software-rendered browser late on a "
     "loaded 2-core machine, so a press on the cue lands 3 steps after the true first contact "
@@ -88,19 +105,7 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
 
     # Review: scrub the replay to the true first contact and correct the switch there
     target = touched[0] if touched[0] != switched else touched[0] + 1
-    tab(page, "Review")
-    choose(page, "Kind", "replay")
-    click(page, "Search (failed first)")
-    choose(page, "Episode", f"#{replay.id} ")
-    wait_text(page, f"recorded switch: step {switched}", timeout=30)
-    slider = page.get_by_role("slider").filter(visible=True).first
-    slider.focus()
-    slider.press("Home")
-    for _ in range(target):
-        slider.press("ArrowRight")
-    wait_text(page, f"step {target} · t", timeout=30)
-    click(page, "Set the mode switch to this step")
-    wait_text(page, f"corrected to step {target} by {session.client_id}", timeout=30)
+    correct_in_review(page, replay.id, switched, target, session.client_id)
     shot(page, "mode-switch-corrected")
     (c,) = st.label_corrections(store, episode_id=replay.id)
     assert (c.switch_step, c.recorded_step, c.corrected_by) == (target, switched, session.client_id)
@@ -147,19 +152,7 @@ def test_a_switch_corrected_in_review_is_used_by_a_variants_re_replay(open_page,
     assert switched is not None
     target = switched + 3 if switched + 3 < replay.step_count else max(0, switched - 3)
 
-    tab(page, "Review")
-    choose(page, "Kind", "replay")
-    click(page, "Search (failed first)")
-    choose(page, "Episode", f"#{replay.id} ")
-    wait_text(page, f"recorded switch: step {switched}", timeout=30)
-    slider = page.get_by_role("slider").filter(visible=True).first
-    slider.focus()
-    slider.press("Home")
-    for _ in range(target):
-        slider.press("ArrowRight")
-    wait_text(page, f"step {target} · t", timeout=30)
-    click(page, "Set the mode switch to this step")
-    wait_text(page, f"corrected to step {target} by {session.client_id}", timeout=30)
+    correct_in_review(page, replay.id, switched, target, session.client_id)
     (c,) = st.label_corrections(store, episode_id=replay.id)
     assert (c.switch_step, c.recorded_step, c.corrected_by) == (target, switched, session.client_id)
 
