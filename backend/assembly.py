@@ -47,11 +47,14 @@ class ProgramSpec:
 
     fn: ``fn(robot, ctx, **params)`` (see :mod:`backend.rig.programs`). params: a
     pydantic model class validating the request body into keyword arguments (None: the
-    program takes none). help: one line for ``GET /rig/programs``."""
+    program takes none). help: one line for ``GET /rig/programs``. check: ``check(store,
+    request)`` before anything starts, for what only the store knows (a model id): it
+    raises ``store.NotFound`` (404) or ``store.InvalidValue`` (422) with a message."""
 
     fn: ProgramFn
     params: type | None = None
     help: str = ""
+    check: Callable[[Any, Any], None] | None = None
 
 
 @dataclass(frozen=True)

@@ -218,12 +218,28 @@ def rollout(robot, ctx, request: RolloutRequest):
     return res.to_dict()
 
 
+def check_rollout(store, request: RolloutRequest) -> None:
+    """Before a rollout starts over HTTP: the model is in the store (else store.NotFound,
+    listing the known ids) and its checkpoint file is there."""
+    from backend import store as st
+    from backend.store import models as store_models
+
+    model = store_models.get_model(store, model_id=request.model_id)
+    if not Path(model.checkpoint_path).is_file():
+        raise st.InvalidValue(
+            "model_id", f"model {model.id}'s checkpoint {model.checkpoint_path} is missing"
+        )
+
+
 def _programs() -> dict[str, Any]:
     from backend.assembly import ProgramSpec
 
     return {
         "rollout": ProgramSpec(
-            rollout, RolloutRequest, "roll a trained model out on the rig, recorded as a rollout"
+            rollout,
+            RolloutRequest,
+            "roll a trained model out on the rig, recorded as a rollout",
+            check=check_rollout,
         )
     }
 

@@ -69,6 +69,9 @@ def test_a_rollout_over_http_records_steps_as_the_rig_does(trained, tmp_path):
         # a bad body is refused with the field named, and starts nothing
         r = s.http.post("/rig/programs/rollout", json={"model_id": 0}, headers=ALICE)
         assert r.status_code == 422 and "model_id" in r.json()["detail"]
+        # an unknown model is a 404 at submission, listing the known ones
+        r = s.http.post("/rig/programs/rollout", json={"model_id": 99}, headers=ALICE)
+        assert r.status_code == 404 and f"known model ids: [{model.id}]" in r.json()["detail"]
 
 
 @pytest.mark.parametrize(

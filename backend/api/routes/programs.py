@@ -16,6 +16,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, HTTPException, Path
 from pydantic import BaseModel, ValidationError
 
+from backend import store as st
 from backend.api.deps import ClientDep, RigDep, StudioDep, TokenDep
 from backend.api.routes.rig import ERRORS
 from backend.api.schemas.requests import request_model
@@ -70,5 +71,12 @@ def start_program(
         except ValidationError as exc:
             raise HTTPException(422, f"program {name!r} parameters: {exc}") from None
         kwargs = {"request": body.to_request()} if hasattr(body, "to_request") else dict(body)
+        if spec.check is not None and studio.store is not None:
+            try:
+                spec.check(studio.store, kwargs.get("request", body))
+            except st.NotFound as exc:
+                raise HTTPException(404, f"program {name!r}: {exc}") from None
+            except st.InvalidValue as exc:
+                raise HTTPException(422, f"program {name!r}: {exc}") from None
     handle = rig.run_program(spec.fn, token=token, caller=client, name=name, **kwargs)
     return handle.to_dict()
