@@ -79,14 +79,26 @@ def check_variants(store: st.Store, config: Mapping[str, Any]) -> list[str]:
     ]
 
 
-def experiment_config(config: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+def experiment_config(
+    store: st.Store, config: Mapping[str, Any]
+) -> tuple[dict[str, Any], list[str]]:
     """An experiment job's config with ``preset`` expanded into its ``spec``, and the
     problems with it (``spec`` or ``preset``; ``executor``, ``workers``)."""
     from models.experiments.executors import EXECUTORS
     from models.experiments.spec import ExperimentSpec, preset
     from sim.configs import ConfigError
 
-    known = {"spec", "preset", "name", "executor", "workers", "address", "retry_failed"}
+    # sts_optics is recorded here (the studio's, which the job inherits); a client's is replaced
+    known = {
+        "spec",
+        "preset",
+        "name",
+        "executor",
+        "workers",
+        "address",
+        "retry_failed",
+        "sts_optics",
+    }
     problems = [
         f"unknown key {k!r}; valid keys: {', '.join(sorted(known))}"
         for k in config
@@ -120,6 +132,14 @@ def experiment_config(config: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
         "address": config.get("address"),
         "retry_failed": bool(config.get("retry_failed", False)),
     }
+    if spec is not None:
+        from models.experiments.run import check_same_twin, twin_optics
+
+        out["sts_optics"] = twin_optics()  # what the job's twins will use (its environment)
+        try:
+            check_same_twin(store, spec.name)
+        except ConfigError as exc:
+            problems += [f"{f} {p}" for f, p in exc.problems] if exc.problems else [str(exc)]
     return out, problems
 
 
@@ -127,7 +147,7 @@ def _launch_experiment(launch: Callable[..., st.Job]) -> Callable[..., st.Job]:
     def launch_experiment(store: st.Store, config: Mapping[str, Any]) -> st.Job:
         if not isinstance(config, Mapping):
             raise st.InvalidValue("config", "an experiment job's config must be a JSON object")
-        expanded, problems = experiment_config(config)
+        expanded, problems = experiment_config(store, config)
         if problems:
             raise st.InvalidValue("config", "experiment job refused: " + "; ".join(problems))
         return launch(store, expanded)

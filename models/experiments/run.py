@@ -83,6 +83,38 @@ def latest_spec(store: st.Store, name: str) -> ExperimentSpec:
     return ExperimentSpec.from_dict(runs[0].config["spec"])
 
 
+def twin_optics() -> str:
+    """The STS optics preset the twins of this process (and its jobs) use."""
+    from sim.sts.config import STS_OPTICS_ENV, check_sts_optics
+
+    return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or "default")
+
+
+def check_same_twin(store: st.Store, name: str, job_id: int | None = None) -> str:
+    """The optics preset of this run; RequestError when an earlier run of experiment
+    ``name`` used another one (its data and cells would be reused as if the twin were
+    the same)."""
+    from models.request import RequestError
+
+    optics = twin_optics()
+    for run in experiment_jobs(store, name):
+        if run.id == job_id:
+            continue
+        used = (run.config or {}).get("sts_optics", "default")
+        if used != optics:
+            raise RequestError(
+                problems=[
+                    (
+                        "sts_optics",
+                        f"experiment {name!r} was run with the {used!r} STS optics and this "
+                        f"run would use {optics!r}; its data and cells are for the other "
+                        "twin: give the run another name (--name)",
+                    )
+                ]
+            )
+    return optics
+
+
 def _cell_config(spec: ExperimentSpec, cell, key: str) -> dict[str, Any]:
     return {
         "experiment": spec.name,
@@ -159,11 +191,17 @@ def run_experiment(
         )
     t0 = time.perf_counter()
     workers = workers or executors.default_workers()
+    optics = check_same_twin(store, spec.name, job_id)
     if job_id is None:
         exp = store_jobs.create_job(
             store,
             kind=EXPERIMENT_KIND,
-            config={"spec": spec.to_dict(), "executor": executor, "workers": workers},
+            config={
+                "spec": spec.to_dict(),
+                "executor": executor,
+                "workers": workers,
+                "sts_optics": optics,
+            },
         )
     else:
         exp = store_jobs.get_job(store, job_id=job_id)

@@ -75,6 +75,7 @@ def test_a_bad_config_fails_the_job_with_the_reason(store):
 
 def test_unknown_kind_lists_the_valid_ones(store):
     with pytest.raises(
-        st.InvalidValue, match="valid kinds: evaluate, export, import, train, variants"
+        st.InvalidValue,
+        match="valid kinds: evaluate, experiment, experiment-cell, export, import, train, variants",
     ):
         runner.launch(store, "dance", {})

@@ -74,6 +74,17 @@ def test_smoke_runs_to_a_report_locally_and_a_rerun_skips_every_cell(data, capsy
     assert [c["job_id"] for c in rerun["cells"]] == [c["job_id"] for c in cells]
 
 
+def test_a_rerun_with_other_sts_optics_is_refused(data, monkeypatch):
+    """The data and cells of an experiment are for one twin: a rerun under the other
+    optics preset would silently reuse them, so it is refused and names the way out."""
+    monkeypatch.setenv("STS_STUDIO_STS_OPTICS", "real-matched")
+    with (
+        st.Store.open_in(data) as s,
+        pytest.raises(RequestError, match="give the run another name"),
+    ):
+        run_experiment(s, data, preset("smoke"), say=lambda _m: None)
+
+
 def test_the_ray_executor_runs_cells_for_real(data):
     """A local Ray (small object store, no dashboard) runs two new seeds of the smoke
     experiment on the data the local run made."""

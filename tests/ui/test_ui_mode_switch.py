@@ -11,7 +11,6 @@ import time
 
 import pytest
 from ui_helpers import (
-    button,
     choose,
     click,
     scripted_demo,
@@ -136,10 +135,14 @@ def test_a_switch_corrected_in_review_is_used_by_a_variants_re_replay(open_page,
         choose(page, "Raw demo", f"#{raw.id} ")
         click(page, "Start replay")
         wait_text(page, "count-in", timeout=30)
-        switch = button(page, "Mode switch")
-        wait_until(switch.is_enabled, 60, "the count-in to end")
-        page.wait_for_timeout(1000)  # a second into the replay: a switch after visual steps
-        switch.click()
+
+        def replayed(n: int) -> bool:
+            rec = studio.rig.latest.recording
+            return rec is not None and rec["kind"] == "replay" and rec["steps"] >= n
+
+        # a few visual steps first (a press during the count-in lands on step 0: all tactile)
+        wait_until(lambda: replayed(5), 60, "the replay's first steps")
+        click(page, "Mode switch")
         wait_text(page, "Press landed at step", timeout=60)
         page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
             visible=True
