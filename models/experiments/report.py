@@ -29,7 +29,7 @@ import cv2
 import numpy as np
 
 from backend import store as st
-from models.experiments.spec import Cell, ExperimentSpec
+from models.experiments.spec import ExperimentSpec
 
 TIMING_RANGE = 10  # steps either side of contact; further ones are counted at the ends
 
@@ -57,12 +57,7 @@ def cell_rows(spec: ExperimentSpec, jobs: dict[str, st.Job]) -> list[dict[str, A
         res = (job.result or {}) if job is not None else {}
         rows.append(
             {
-                "task": cell.task,
-                "variant": cell.variant,
-                "observations": cell.observations,
-                "mode": cell.mode,
-                "demos": cell.demos,
-                "seed": cell.seed,
+                **cell.to_dict(),
                 "status": job.status if job is not None else "not run",
                 "success_rate": res.get("success_rate")
                 if job and job.status == "succeeded"
@@ -431,9 +426,3 @@ def build_report(
             (out / f"{name}.png").write_bytes(png)
             report["figures"][name] = str(out / f"{name}.png")
     return report
-
-
-def cell_of(row: dict[str, Any]) -> Cell:
-    return Cell(
-        row["task"], row["variant"], row["observations"], row["mode"], row["demos"], row["seed"]
-    )

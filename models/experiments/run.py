@@ -119,14 +119,7 @@ def _cell_config(spec: ExperimentSpec, cell, key: str) -> dict[str, Any]:
     return {
         "experiment": spec.name,
         "key": key,
-        "cell": {
-            "task": cell.task,
-            "variant": cell.variant,
-            "observations": cell.observations,
-            "mode": cell.mode,
-            "demos": cell.demos,
-            "seed": cell.seed,
-        },
+        "cell": cell.to_dict(),
         "train": {
             "dataset": dataset_name(spec, cell.task, cell.variant, cell.mode),
             "observations": [cell.observations],

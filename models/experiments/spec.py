@@ -58,6 +58,9 @@ class Cell:
         """The cell without its seed: the seeds of a group are averaged."""
         return (self.task, self.variant, self.observations, self.mode, self.demos)
 
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
     def label(self) -> str:
         return (
             f"{self.task}/{self.variant}/{self.observations}/{self.mode}/"
