@@ -168,7 +168,7 @@ def episode_timing(store: st.Store, episode_id: int) -> int | None:
 
 
 def switch_timing(
-    store: st.Store, spec: ExperimentSpec, cells: list[dict[str, Any]], datasets: dict
+    store: st.Store, spec: ExperimentSpec, cells: list[dict[str, Any]]
 ) -> dict[str, Any]:
     from models.experiments.data import dataset_name
 
@@ -394,13 +394,12 @@ def build_report(
     jobs: dict[str, st.Job],
     *,
     data_dir: Path | None = None,
-    datasets: dict | None = None,
 ) -> dict[str, Any]:
     """The report of ``spec`` from its cell ``jobs`` (key -> latest job); writes the
     figures when ``data_dir`` is given."""
     cells = cell_rows(spec, jobs)
     groups = group_rows(cells)
-    timing = switch_timing(store, spec, cells, datasets or {})
+    timing = switch_timing(store, spec, cells)
     report: dict[str, Any] = {
         "experiment": spec.name,
         "total": len(cells),

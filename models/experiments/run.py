@@ -256,9 +256,7 @@ def run_experiment(
                     on_change=progress,
                 )
                 say(f"ray had {resources}")
-        report = build_report(
-            store, spec, cell_jobs(store, spec.name), data_dir=data_dir, datasets=data
-        )
+        report = build_report(store, spec, cell_jobs(store, spec.name), data_dir=data_dir)
     except ExperimentCancelled as exc:
         store_jobs.update_job(store, job_id=exp.id, status="cancelled", message=str(exc))
         raise
