@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from sim import scene
+from sim import frustum, scene
 from sim.cabinet import DOORS, DoorModel, HingeSpring
 from sim.contact import membrane_wrench
 from sim.contract import (
@@ -155,6 +155,7 @@ class Twin:
         self._stirred = True  # a command or reset since the last period that stepped
         self.rested_periods = 0
         self._renderer: mujoco.Renderer | None = None
+        self._wrist_view: tuple[mujoco.MjvCamera, mujoco.MjvOption] | None = None
         self._sts = None
         self._nominal_cache: dict[str, np.ndarray] = {}
         self._episode_seed = 0
@@ -439,7 +440,16 @@ class Twin:
     def render_wrist(self) -> np.ndarray:
         """Wrist camera image (120, 212, 3) uint8 RGB."""
         r = self.renderer
-        r.update_scene(self.data, scene.WRIST_CAMERA)
+        if self._wrist_view is None:
+            camera = mujoco.MjvCamera()
+            camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            camera.fixedcamid = mujoco.mj_name2id(
+                self.model, mujoco.mjtObj.mjOBJ_CAMERA, scene.WRIST_CAMERA
+            )
+            self._wrist_view = (camera, mujoco.MjvOption())
+        camera, option = self._wrist_view
+        # what Renderer.update_scene does, less the geoms the camera cannot see
+        frustum.update_scene(self.model, self.data, option, camera, r.scene, r.width, r.height)
         return r.render().copy()
 
     @property

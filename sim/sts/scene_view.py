@@ -16,6 +16,7 @@ import time
 import mujoco
 import numpy as np
 
+from sim import frustum
 from sim.sts.geometry import SensorGeometry
 
 log = logging.getLogger(__name__)
@@ -67,6 +68,8 @@ class SceneView:
         self.reused = 0
         #: wall time of the latest GL renders (ms), for the sensor bench
         self.render_ms: collections.deque[float] = collections.deque(maxlen=1000)
+        #: geoms the latest render skipped as outside the camera's view (sim.frustum)
+        self.culled = 0
 
     def render(self, data: mujoco.MjData, still: float = STILL) -> np.ndarray:
         """(H, W, 3) uint8 RGB from the sensor camera (the buffer is reused per call).
@@ -112,10 +115,9 @@ class SceneView:
         for f in _OFF_FLAGS:
             scene.flags[f] = 0
         try:
-            mujoco.mjv_updateScene(
-                self.model, data, self.option, None, self.camera,
-                mujoco.mjtCatBit.mjCAT_ALL, scene,
-            )  # fmt: skip
+            self.culled = frustum.update_scene(
+                self.model, data, self.option, self.camera, scene, r.width, r.height
+            )
             r.render(out=self.buffer)
         finally:
             for f, v in zip(_OFF_FLAGS, saved, strict=True):
