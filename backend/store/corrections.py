@@ -45,12 +45,25 @@ def _from_row(r: dict[str, Any]) -> LabelCorrection:
 
 
 def recorded_switch_step(store: Store, *, episode_id: int) -> int | None:
-    """The first step whose stored mode label is tactile after visual ones, or None."""
+    """The first step whose stored mode label is tactile after visual ones, or None.
+
+    A replay that was to switch (settings ``mode_policy`` "switch": the operator's or
+    an automatic label) and is tactile from its first step switched at step 0: the
+    operator pressed as the count-in ended. A tactile-only replay has no switch.
+    """
     rows = store.db.execute(
         "SELECT idx, mode_label FROM steps WHERE episode_id = ? ORDER BY idx", (episode_id,)
     ).fetchall()
-    if not rows or rows[0][1] != "visual":
+    if not rows:
         return None
+    if rows[0][1] != "visual":
+        if rows[0][1] != "tactile":
+            return None
+        row = store.db.execute(
+            "SELECT json_extract(settings, '$.mode_policy') FROM episodes WHERE id = ?",
+            (episode_id,),
+        ).fetchone()
+        return 0 if row is not None and row[0] == "switch" else None
     return next((int(i) for i, label in rows if label == "tactile"), None)
 
 

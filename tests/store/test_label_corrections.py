@@ -9,11 +9,14 @@ import pytest
 
 from backend import store as st
 from backend.workflows.service import copied_switch
+from sim.configs import ConfigError
 
 POSE = [0.5, 0.0, 0.4, 1.0, 0.0, 0.0, 0.0]
 
 
-def _replay(store: st.Store, switch: int, n: int = 8) -> tuple[int, int]:
+def _replay(
+    store: st.Store, switch: int, n: int = 8, mode_policy: str = "switch"
+) -> tuple[int, int]:
     raw = st.begin_episode(store, kind="raw", task="GlassKnobOpen")
     for k in range(n):
         st.append_step(
@@ -25,7 +28,13 @@ def _replay(store: st.Store, switch: int, n: int = 8) -> tuple[int, int]:
             sts_mode="tactile",
         )
     st.finish_episode(store, episode_id=raw.id, outcome="success")
-    rep = st.begin_episode(store, kind="replay", task="GlassKnobOpen", parent_id=raw.id)
+    rep = st.begin_episode(
+        store,
+        kind="replay",
+        task="GlassKnobOpen",
+        parent_id=raw.id,
+        settings={"mode_policy": mode_policy, "label_source": "operator"},
+    )
     for k in range(n):
         mode = "tactile" if k >= switch else "visual"
         st.append_step(
@@ -62,3 +71,17 @@ def test_a_correction_is_kept_with_provenance_and_used_by_a_copying_replay(tmp_p
             st.correct_switch_step(store, episode_id=999, switch_step=1, corrected_by="x")
     with st.Store.open_in(tmp_path) as store:  # survives reopening the file
         assert st.effective_switch_step(store, episode_id=rep) == 2
+
+
+def test_a_press_as_the_count_in_ends_is_a_switch_at_step_0_and_tactile_only_is_none(
+    tmp_path: Path,
+):
+    with st.Store.open_in(tmp_path) as store:
+        raw, rep = _replay(store, switch=0)  # the operator pressed on the first step
+        assert st.effective_switch_step(store, episode_id=rep) == 0 == copied_switch(store, raw)
+        c = st.correct_switch_step(store, episode_id=rep, switch_step=3, corrected_by="ui-0")
+        assert c.recorded_step == 0
+        raw2, only = _replay(store, switch=0, mode_policy="tactile_only")
+        assert st.effective_switch_step(store, episode_id=only) is None
+        with pytest.raises(ConfigError, match="no earlier replay with a mode switch"):
+            copied_switch(store, raw2)
