@@ -8,7 +8,11 @@ rely on, through the same rig core, STS processing and safety checks.
 Timing (median ms per frame, this machine): ``visual_ms`` and ``tactile_ms`` are
 :meth:`sim.sts.simulator.StsSimulator.render` in each mode (deformation, GL render,
 drawing), ``processing_ms`` is :meth:`backend.sts.processor.StsProcessor.process` on the
-tactile frames the rig processed. Fidelity: R^2 of the calibration's per-axis fits of F~
+tactile frames the rig processed; ``total_ms`` adds the three. Per frame as the rig
+meets it: ``tactile_frame_ms`` (a tactile frame rendered and processed) and
+``visual_moving_ms`` (a visual frame with the scene rendered afresh, as for a moving
+finger; the ``visual_ms`` frames are taken with the finger still, so their scene is
+reused). Fidelity: R^2 of the calibration's per-axis fits of F~
 against the impedance error e (K e is e times the stiffness, so R^2 against K e is the
 same): normal (F~z vs e_z over presses, two-segment piecewise linear), shear_x / shear_y
 (F~x, F~y vs e_x, e_y in the shears, linear), torque (tau~z vs e_rz over twists, linear).
@@ -82,6 +86,7 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         twin = rig.backend.twin  # type: ignore[attr-defined]
         sensor = twin.sts
         times: dict[str, list[float]] = {"tactile": [], "visual": [], "processing": []}
+        tactile_frame: list[float] = []  # render + processing of each processed frame
         saturated = [0]
 
         def count_saturated(args) -> None:
@@ -90,7 +95,16 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         # the instance attributes shadow the methods for this benchmark's rig only
         sensor.render = _Timed(sensor.render, times, lambda a: a[1], count_saturated)
         processor: Any = rig.core.tactile.processor
-        processor.process = _Timed(processor.process, times, lambda a: "processing")
+        processor.process = _Timed(
+            processor.process,
+            times,
+            lambda a: "processing",
+            lambda a: (
+                tactile_frame.append(times["tactile"][-1] + times["processing"][-1])
+                if times["tactile"]
+                else None
+            ),
+        )
         run = rig.run(
             calibration_program,
             CalibrationRunConfig(
@@ -104,6 +118,16 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         for _ in range(cfg.visual_frames):
             sensor.render(twin.data, "visual")
         view = sensor.view
+        renders = (view.renders, view.reused, list(view.render_ms)) if view else (0, 0, [])
+        # a moving finger's visual frame: the scene is rendered afresh every time (the
+        # class's method: the timed wrapper above counts the still frames only)
+        times["visual_moving"] = []
+        for _ in range(cfg.visual_frames):
+            if view is not None:
+                view.invalidate()
+            t0 = time.perf_counter()
+            type(sensor).render(sensor, twin.data, "visual")
+            times["visual_moving"].append((time.perf_counter() - t0) * 1e3)
     finally:
         rig.close()
     assert run.calibration is not None
@@ -115,6 +139,10 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         "tactile_ms": med["tactile"],
         "processing_ms": med["processing"],
         "total_ms": med["visual"] + med["tactile"] + med["processing"],
+        # one frame as the rig meets it: a tactile frame rendered and processed, and a
+        # visual frame while the finger moves (no scene to reuse; visual_ms is a still one)
+        "tactile_frame_ms": float(np.median(tactile_frame)) if tactile_frame else float("nan"),
+        "visual_moving_ms": med["visual_moving"],
         "r2": {k: float(fits[a].r2) for k, a in names.items()},
         "normal_knee_m": fits["z"].knee,
         "samples": {k: int(fits[a].n) for k, a in names.items()},
@@ -127,11 +155,9 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         "frames": {k: len(v) for k, v in times.items()},
         "saturated_frames": saturated[0],
         # GL renders of the sensor camera done / skipped because nothing had moved
-        "scene_renders": view.renders if view is not None else 0,
-        "scene_reused": view.reused if view is not None else 0,
-        "scene_render_ms": float(np.median(view.render_ms))
-        if view is not None and view.render_ms
-        else float("nan"),
+        "scene_renders": renders[0],
+        "scene_reused": renders[1],
+        "scene_render_ms": float(np.median(renders[2])) if renders[2] else float("nan"),
         "motions": "calibration run (presses, shears, twists against the locked glass knob)",
         "wall_s": time.perf_counter() - t_start,
     }
@@ -143,7 +169,17 @@ def _table(result: dict) -> str:
     lines.append(f"{'visual_ms':<16}{result['visual_ms']:>10.2f}")
     lines.append(f"{'tactile_ms':<16}{result['tactile_ms']:>10.2f}")
     lines.append(f"{'processing_ms':<16}{result['processing_ms']:>10.2f}")
-    lines.append(f"{'total_ms':<16}{result['total_ms']:>10.2f}  <= 5")
+    lines.append(
+        f"{'total_ms':<16}{result['total_ms']:>10.2f}  <= 5 (visual + tactile + processing)"
+    )
+    lines.append(
+        f"{'tactile_frame':<16}{result['tactile_frame_ms']:>10.2f}  one tactile frame, "
+        "rendered and processed"
+    )
+    lines.append(
+        f"{'visual_moving':<16}{result['visual_moving_ms']:>10.2f}  one visual frame of a "
+        "moving finger (visual_ms: a still one, its scene reused)"
+    )
     lines.append(
         f"{'scene_render_ms':<16}{result['scene_render_ms']:>10.2f}  one GL render of the "
         f"sensor camera; {result['scene_renders']} done, {result['scene_reused']} skipped "

@@ -28,8 +28,11 @@ def test_bench_sensor_prints_table_and_json():
     lines = out.stdout.strip().splitlines()
     assert any(line.startswith("tactile_ms") for line in lines)
     result = json.loads(lines[-1])
-    for key in ("visual_ms", "tactile_ms", "processing_ms"):
+    for key in ("visual_ms", "tactile_ms", "processing_ms", "visual_moving_ms"):
         assert result[key] > 0
+    # a tactile frame as the rig meets it is its render and its processing
+    assert result["tactile_frame_ms"] > result["processing_ms"]
+    assert result["frames"]["visual_moving"] == 3
     assert set(result["r2"]) == {"normal", "shear_x", "shear_y", "torque"}
     assert result["r2"]["shear_x"] > 0.9 and result["r2"]["shear_y"] > 0.9
     assert result["saturated_frames"] == 0  # calibration-sized sweeps stay in the linear gel
