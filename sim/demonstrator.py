@@ -11,6 +11,21 @@ The human watches the door: each 10 Hz step it aims at the handle's contact poin
 for the door angle just ahead of the current one (by at most ``lead`` rad), pushed
 ``press_force / hand_stiffness`` past the surface so that its spring presses with
 about ``press_force``.
+
+It also feels the door, as a person does. Its plan never runs more than ``lead`` ahead
+of the door (it waits for a door that lags); while the door stalls behind the plan (a
+stiff self-closing spring near closed) it pulls harder along the arc's tangent, ramping
+an extra hand-spring stretch ``effort`` at ``effort_rate`` (up to ``effort_max``), and
+eases off once the door follows. And it presses in proportion to how hard it pulls, like
+the grip-load coupling of a human grasp: at least ``pull / grip_friction``, where
+``grip_friction`` is the friction the human relies on (below the real pad-on-handle
+friction, a safety margin; the human never knows the true value), up to
+``press_force_max``. Without this the pull along the arc was at most about
+hand_stiffness x lead x handle radius (300 N/m x 0.05 rad x 0.36 m, ~5 N, less what the
+finger creeps), below the 6-8 N that a 6-8 Nm/rad spring needs at closed (k x 0.35 rad
+plus 0.15 Nm hinge friction, over the 0.36 m radius): the door never left its stop.
+Even at 4 Nm/rad the open demos now pull 1-2 cm of extra stretch for a moment to break
+the door away (one seed in 30 stalled there before).
 """
 
 from __future__ import annotations
@@ -45,6 +60,16 @@ class DemoConfig:
     approach_gap: float = 0.012  # stop this far before the contact point, then press
     open_target: float = OPEN_ANGLE + 0.06
     retreat: float = 0.05
+    #: the pull of a door that does not follow grows this fast (m/s of hand-spring
+    #: stretch along the arc: 0.03 m/s x 300 N/m = 9 N/s) ...
+    effort_rate: float = 0.03
+    #: ... up to this much extra stretch (m; 0.04 m x 300 N/m = 12 N more pull)
+    effort_max: float = 0.04
+    #: the friction coefficient the human counts on: it presses with at least its
+    #: tangential pull / this (a grip safety margin below the handle's 0.8 and knob's 1.0)
+    grip_friction: float = 0.6
+    #: never presses harder than this, N (the finger's gel bottoms out near 18 N)
+    press_force_max: float = 17.0
 
 
 @dataclass
@@ -83,7 +108,8 @@ class VirtualHuman:
         rng = np.random.default_rng(10_000 + seed)
         c = self.config
         s = c.skill_noise
-        self.depth = c.press_force * (1 + s * rng.uniform(-0.15, 0.15)) / twin.config.hand_stiffness
+        self.press = c.press_force * (1 + s * rng.uniform(-0.15, 0.15))  # N
+        self.depth = self.press / twin.config.hand_stiffness
         self.door_speed = c.door_speed * (1 + s * rng.uniform(-0.25, 0.25))
         self.wobble = s * rng.uniform(-0.006, 0.006, size=3)  # a consistent aiming error, m
         self.twist = s * rng.uniform(-0.05, 0.05)  # rad about the tool z
@@ -92,6 +118,36 @@ class VirtualHuman:
         self.schedule = twin.doors.angle(self.spec.door)
         self.pressed_steps = 0
         self.release_from = self.target_pos.copy()
+        self.effort = 0.0  # extra pull along the arc, m of hand-spring stretch
+        self.hand_stiffness = twin.config.hand_stiffness
+
+    def _feel_the_door(self, lag: float, speed: float) -> None:
+        """Pull harder while the door stalls behind the plan, ease off once it follows.
+
+        ``lag``: how far (rad) the plan is ahead of the door, ``speed``: the door's speed
+        (rad/s), both counted along the direction it is to move."""
+        c = self.config
+        step = c.effort_rate * 0.1
+        if lag >= 0.8 * c.lead and speed < 0.3 * self.door_speed:
+            self.effort = min(self.effort + step, c.effort_max)
+        elif lag < 0.5 * c.lead or speed > 1.5 * self.door_speed:
+            self.effort = max(self.effort - step, 0.0)
+
+    def _arc_tangent(self, twin: Twin, angle: float) -> np.ndarray:
+        """Unit direction in which the handle's contact point moves as the door opens."""
+        eps = 1e-3
+        p1, _ = twin.doors.contact_point(self.spec.door, angle + eps)
+        p0, _ = twin.doors.contact_point(self.spec.door, angle - eps)
+        d = p1 - p0
+        return d / max(float(np.linalg.norm(d)), 1e-12)
+
+    def _radius(self, twin: Twin) -> float:
+        """The contact point's distance from the hinge (m): door angle to arc length."""
+        point, _ = twin.doors.contact_point(self.spec.door)
+        hinge, rot = twin.doors.hinge_frame(self.spec.door)
+        r = point - hinge
+        axis = rot[:, 2]
+        return float(np.linalg.norm(r - (r @ axis) * axis))
 
     def _quat(self, normal: np.ndarray) -> np.ndarray:
         return quat_mul(
@@ -130,9 +186,21 @@ class VirtualHuman:
             self.schedule = (
                 min(self.schedule, goal_angle) if direction > 0 else max(self.schedule, goal_angle)
             )
+            # the plan waits for a door that lags: never more than ``lead`` ahead of it
+            self.schedule = (
+                min(self.schedule, theta + c.lead)
+                if direction > 0
+                else max(self.schedule, theta - c.lead)
+            )
             ahead = float(np.clip(self.schedule - theta, -c.lead, c.lead))
             p_ahead, n_ahead = twin.doors.contact_point(spec.door, theta + ahead)
-            self.target_pos = p_ahead + self.depth * n_ahead
+            tangent = self._arc_tangent(twin, theta + ahead) * direction
+            self._feel_the_door(direction * ahead, direction * twin.doors.speed(spec.door))
+            # grip-load coupling: press at least as hard as the pull needs to not slip
+            pull = self.hand_stiffness * (abs(ahead) * self._radius(twin) + self.effort)
+            press = min(max(self.press, pull / c.grip_friction), c.press_force_max)
+            depth = max(self.depth, press / self.hand_stiffness)
+            self.target_pos = p_ahead + depth * n_ahead + self.effort * tangent
             quat = self._quat(n_ahead)
             done_open = spec.goal == "open" and theta >= c.open_target - 0.02
             done_close = (
