@@ -49,7 +49,8 @@ def test_scripted_demo_succeeds_and_the_check_fires(demos, task):
 
 @pytest.mark.parametrize("task", [t for t in TASKS if t.endswith("Open")])
 def test_open_check_does_not_fire_when_the_finger_slips(twin: Twin, task):
-    weak = ScriptedDemonstrator(twin, DemoConfig(press_force=1.0))
+    # a hand that cannot press harder than 1 N, however hard it pulls
+    weak = ScriptedDemonstrator(twin, DemoConfig(press_force=1.0, press_force_max=1.0))
     result = weak.run(task, 1)
     assert not result.outcome.success
     assert "open" in result.outcome.reason or "slipped" in result.outcome.reason
