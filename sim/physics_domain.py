@@ -12,10 +12,12 @@ all four tasks while force-matched ones succeed (its section 9); in the twin pla
 replays succeed at 4 Nm/rad and fail from 6 Nm/rad (force-matched ones still succeed;
 ``experiment replay-fm --sweep hinge_stiffness=4,6,8``), and a kitchen cabinet's
 self-closing hinges plausibly pull with 2-4 Nm at closed (two concealed hinges of ~1-2
-Nm each), i.e. 6-11 Nm/rad over a 0.35 rad closing region. But from 6 Nm/rad the
-scripted demonstrator fails every FlatHandleOpen raw demo (it loses the plate while
-dragging the door open against the spring), so raising the nominal waits for a
-demonstrator that opens against it, or for the real cabinet's closing torque measured
+Nm each), i.e. 6-11 Nm/rad over a 0.35 rad closing region. Up to issue 15 the
+scripted demonstrator failed every FlatHandleOpen raw demo from 6 Nm/rad: its pull along
+the arc was capped near 5 N, below what the spring needs at closed, so the door never
+left its stop. It now pulls harder while the door stalls and presses in proportion
+(:mod:`sim.demonstrator`) and succeeds in all four tasks at 4, 6 and 8 Nm/rad; the
+nominal still waits for a decision, ideally the real cabinet's closing torque measured
 (a spring scale on the handle at a few angles).
 """
 
@@ -128,8 +130,8 @@ PHYSICS: dict[str, PhysicsParameter] = {
             "hinge_stiffness", "Nm/rad", 4.0, 3.0, 12.0,
             "not identified: the paper's plain-replay slips need >= 6 Nm/rad in the twin "
             "and two concealed self-closing hinges give 2-4 Nm at closed = 6-11 Nm/rad over "
-            "0.35 rad (estimate), but from 6 Nm/rad the scripted demonstrator fails "
-            "FlatHandleOpen; kept at the twin's original value (module docstring)",
+            "0.35 rad (estimate); the scripted demonstrator opens against 4-8 Nm/rad; "
+            "kept at the twin's original value until decided (module docstring)",
             _set_spring("stiffness"), _get_spring("stiffness"),
             touches_calibration=False,
         ),
