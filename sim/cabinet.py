@@ -54,7 +54,7 @@ DOORS = {
 class HingeSpring:
     """Self-closing spring: ``stiffness`` Nm/rad acting for angles below ``region`` rad."""
 
-    stiffness: float = 4.0
+    stiffness: float = 7.0  # identified, not measured: see sim.physics_domain
     region: float = 0.35
 
 

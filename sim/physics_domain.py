@@ -6,19 +6,20 @@ for both. Values are applied to a live :class:`sim.twin.Twin` (its model's array
 its hinge springs) with :func:`apply`; :func:`draw` picks values uniformly within the
 ranges from a seed, so an episode can record exactly what it ran with.
 
-The hinge spring's nominal stiffness is not yet identified, and stays at the twin's
-original 4 Nm/rad. The paper reports that plain (not force-matched) replays slip off in
-all four tasks while force-matched ones succeed (its section 9); in the twin plain close
-replays succeed at 4 Nm/rad and fail from 6 Nm/rad (force-matched ones still succeed;
-``experiment replay-fm --sweep hinge_stiffness=4,6,8``), and a kitchen cabinet's
-self-closing hinges plausibly pull with 2-4 Nm at closed (two concealed hinges of ~1-2
-Nm each), i.e. 6-11 Nm/rad over a 0.35 rad closing region. Up to issue 15 the
-scripted demonstrator failed every FlatHandleOpen raw demo from 6 Nm/rad: its pull along
-the arc was capped near 5 N, below what the spring needs at closed, so the door never
-left its stop. It now pulls harder while the door stalls and presses in proportion
-(:mod:`sim.demonstrator`) and succeeds in all four tasks at 4, 6 and 8 Nm/rad; the
-nominal still waits for a decision, ideally the real cabinet's closing torque measured
-(a spring scale on the handle at a few angles).
+The hinge spring's nominal stiffness, 7 Nm/rad, is identified from the paper's reported
+behaviour together with a plausibility argument, not measured. The paper reports that
+plain (not force-matched) replays slip off in all four tasks while force-matched ones
+succeed (its section 9). In the twin (``experiment replay-fm --sweep hinge_stiffness=...``,
+the scripted demonstrator of :mod:`sim.demonstrator`) that holds from 6 Nm/rad on: at 4
+Nm/rad plain replays of both close tasks succeed, at 6 and 8 they fail in every task while
+force-matched ones succeed. A kitchen cabinet's self-closing hinges plausibly pull with
+2-4 Nm at closed (two concealed hinges of ~1-2 Nm each), i.e. 6-11 Nm/rad over a 0.35 rad
+closing region. 7 Nm/rad is the middle of the twin's 6-8 Nm/rad band and inside that
+estimate; from about 11 Nm/rad the scripted demonstrator loses the glass knob. In
+its first version the twin used 4 Nm/rad, because its demonstrator could not open against more
+(its pull along the arc was capped near 5 N, below what the spring needs at closed).
+Measuring the real cabinet's closing torque (a spring scale on the handle at a few
+angles) would replace this identification.
 """
 
 from __future__ import annotations
@@ -127,11 +128,11 @@ PHYSICS: dict[str, PhysicsParameter] = {
     p.name: p
     for p in (
         PhysicsParameter(
-            "hinge_stiffness", "Nm/rad", 4.0, 3.0, 12.0,
-            "not identified: the paper's plain-replay slips need >= 6 Nm/rad in the twin "
-            "and two concealed self-closing hinges give 2-4 Nm at closed = 6-11 Nm/rad over "
-            "0.35 rad (estimate); the scripted demonstrator opens against 4-8 Nm/rad; "
-            "kept at the twin's original value until decided (module docstring)",
+            "hinge_stiffness", "Nm/rad", 7.0, 3.0, 12.0,
+            "identified from the paper's behaviour (plain replays slip in all four tasks, "
+            "force-matched ones succeed): the twin shows it at 6-8 Nm/rad, not at 4; two "
+            "concealed self-closing hinges give 2-4 Nm at closed = 6-11 Nm/rad over 0.35 "
+            "rad (estimate); 7 is the middle of 6-8 (module docstring)",
             _set_spring("stiffness"), _get_spring("stiffness"),
             touches_calibration=False,
         ),
