@@ -134,6 +134,7 @@ class RigCore:
                     action=fields.get("action", self.robot.last_action),
                     mode_label=fields.get("mode_label"),
                     extra_truth=fields.get("truth"),
+                    sts_restart=self.tactile.frame_restart,
                 )
             except st.StoreError as exc:
                 self.recorder.abort(f"recording failed: {exc}")

@@ -22,6 +22,7 @@ from backend import store as st
 from backend.rig.errors import RecordingError
 from backend.rig.robot import RobotState
 from backend.rig.snapshot import Snapshot, to_jsonable
+from backend.rig.tactile import FrameRestart
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +36,7 @@ class OpenEpisode:
     t0: float | None = None  # robot time of the first recorded period
     last_t: float = -1.0
     steps: int = 0
+    sts_referenced: bool = False  # a tactile step has recorded its STS reference
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -90,8 +92,14 @@ class Recorder:
         action: np.ndarray | None,
         mode_label: str | None,
         extra_truth: dict[str, Any] | None = None,
+        sts_restart: FrameRestart | None = None,
     ) -> int:
-        """Append this period's step; returns its index."""
+        """Append this period's step; returns its index.
+
+        sts_restart: how this period's STS frame was processed. The episode's first
+        processed frame, and any frame after a restart of the tracking, record the
+        reference they were read against, so the stored frames give back the live F~.
+        """
         ep = self.open
         assert ep is not None
         if ep.t0 is None:
@@ -102,6 +110,9 @@ class Recorder:
         truth = None
         if snap.truth is not None or extra_truth:
             truth = to_jsonable({**(snap.truth or {}), **(extra_truth or {})})
+        reference = None
+        if sts_restart is not None and (sts_restart.restarted or not ep.sts_referenced):
+            reference = sts_restart.markers()
         index = st.append_step(
             self._store(),
             episode_id=ep.id,
@@ -116,7 +127,9 @@ class Recorder:
             contact=snap.contact,
             ground_truth=truth,
             images={k: v for k, v in snap.images.items() if k in ("wrist", "sts")},
+            sts_reference=reference,
         )
+        ep.sts_referenced |= reference is not None
         ep.last_t = t
         ep.steps = index + 1
         return index

@@ -30,6 +30,20 @@ class TactileReading:
 NO_READING = TactileReading(None, False, False)
 
 
+@dataclass(frozen=True)
+class FrameRestart:
+    """How the latest processed frame was read: ``restarted`` when the tracking restarted
+    since the frame before (a reset, a switch to tactile), ``reference`` the (M, 2) px
+    markers in force as it was processed, None when it waited for a reference frame."""
+
+    restarted: bool
+    reference: np.ndarray | None
+
+    def markers(self) -> np.ndarray:
+        """What a recorder stores: the markers, or (0, 2) for "waited for a reference"."""
+        return self.reference if self.reference is not None else np.zeros((0, 2))
+
+
 class TactileChannel:
     """One STS stream's processing state. Rig thread only."""
 
@@ -38,6 +52,9 @@ class TactileChannel:
         self._mode: str | None = None
         self._warned = False
         self._held: np.ndarray | None = None
+        self._restarts_seen = -1  # the first frame processed is read from a fresh start
+        #: the latest period's frame as processed (None: no frame was processed)
+        self.frame_restart: FrameRestart | None = None
 
     def reset(self) -> None:
         """Forget the reference (after a reset of the scene or a switch to tactile)."""
@@ -65,10 +82,14 @@ class TactileChannel:
             if sts_mode == "tactile":
                 self.processor.reset(self._held)
             self._mode = sts_mode
+        self.frame_restart = None
         if sts_mode != "tactile" or sts_rgb is None:
             return NO_READING
+        restarts, before = self.processor.restarts, self.processor.reference_markers
         try:
             r = self.processor.process(sts_rgb)
+            self.frame_restart = FrameRestart(restarts != self._restarts_seen, before)
+            self._restarts_seen = restarts
         except StsError as exc:
             if not self._warned:
                 log.warning("STS frame not processed (F~ unavailable): %s", exc)

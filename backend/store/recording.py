@@ -27,7 +27,8 @@ log = logging.getLogger(__name__)
 
 _INSERT_STEP = (
     "INSERT INTO steps (episode_id, idx, t, joints, measured_pose, desired_pose, action,"
-    " sts_mode, mode_label, wrench, contact, ground_truth) VALUES (?,?,?,?,?,?,?,?,?,?,?,?)"
+    " sts_mode, mode_label, wrench, contact, ground_truth, sts_reference)"
+    " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)"
 )
 _INSERT_FRAME = (
     "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
@@ -137,13 +138,17 @@ def append_step(
     contact: bool = False,
     ground_truth: Mapping[str, Any] | None = None,
     images: Mapping[str, np.ndarray] | None = None,
+    sts_reference: Any = None,
 ) -> int:
     """Append the next step to a recording episode and commit it; return its index.
 
     t: s since the episode began; poses (7,); action (6,) or (7,); joints
     (7,) rad; wrench F~ (4,); images: camera name (``wrist``, ``sts``) ->
     (H, W, 3) uint8 RGB. STS frames are stored as PNG, wrist frames as the
-    store's ``wrist_format``.
+    store's ``wrist_format``. sts_reference: where the live STS tracker restarted
+    before this step's frame, the (M, 2) px reference markers it restarted from, or an
+    empty (0, 2) array when it waited for a reference frame; None when it went on from
+    the previous step (see :mod:`backend.sts.stream`).
     """
     row = (
         v.finite("t", t, minimum=0.0),
@@ -156,6 +161,7 @@ def append_step(
         _j(v.optional_vector("wrench", wrench, (v.WRENCH_LEN,))),
         1 if bool(contact) else 0,
         None if ground_truth is None else v.json_object("ground_truth", ground_truth),
+        v.sts_reference("sts_reference", sts_reference),
     )
     encoded = _encode_images(store, images or {})
     with store.write() as db:

@@ -68,6 +68,10 @@ class Step(Record):
     wrench: list[float] | None = None
     contact: bool = False
     ground_truth: dict[str, Any] | None = None
+    #: where the live STS tracker restarted before this step's frame: (M, 2) px reference
+    #: markers, or an empty (0, 2) array when it waited for a reference frame; None when
+    #: it went on from the previous step (and for episodes recorded before schema 4)
+    sts_reference: np.ndarray | None = field(default=None, metadata={"blob": True})
     images: dict[str, np.ndarray | bytes] = field(default_factory=dict, metadata={"blob": True})
 
 

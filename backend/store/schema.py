@@ -182,6 +182,13 @@ CREATE TABLE label_corrections (
 CREATE INDEX label_corrections_episode ON label_corrections (episode_id, id);
 """
 
+# v4: the STS reference a step's F~ was read against, where the live tracker restarted
+# (an episode's first tactile step, a switch to tactile): re-running the pipeline on the
+# stored frames from these gives back the live F~ exactly.
+_V4 = """
+ALTER TABLE steps ADD COLUMN sts_reference TEXT;
+"""
+
 
 @dataclass(frozen=True)
 class Migration:
@@ -201,6 +208,7 @@ MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "episodes, steps, frames, calibrations, datasets, jobs, models", _script(_V1)),
     Migration(2, "recorder process identity on episodes", _script(_V2)),
     Migration(3, "mode-switch label corrections with who and when", _script(_V3)),
+    Migration(4, "the STS reference where the live tracker restarted", _script(_V4)),
 )
 SCHEMA_VERSION = MIGRATIONS[-1].version
 

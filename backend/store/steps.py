@@ -28,7 +28,7 @@ from backend.store.records import Frame, Step
 
 _STEP_COLUMNS = (
     "idx, t, joints, measured_pose, desired_pose, action, sts_mode, mode_label, wrench,"
-    " contact, ground_truth"
+    " contact, ground_truth, sts_reference"
 )
 
 
@@ -94,6 +94,7 @@ def get_steps(
                 wrench=v.from_json(r[8]),
                 contact=bool(r[9]),
                 ground_truth=v.from_json(r[10]),
+                sts_reference=v.read_sts_reference(r[11]),
                 images=decoded,
             )
         )

@@ -146,3 +146,31 @@ def paging(limit: int, offset: int, *, max_limit: int = 1000) -> tuple[int, int]
     if isinstance(offset, bool) or not isinstance(offset, int) or offset < 0:
         raise InvalidValue("offset", f"{offset!r} must be an integer >= 0")
     return limit, offset
+
+
+MAX_STS_MARKERS = 10_000
+
+
+def sts_reference(field: str, value: Any) -> str | None:
+    """JSON of an STS tracker restart: (M, 2) finite px reference markers (M may be 0:
+    the tracker waited for a reference frame), or None (no restart)."""
+    if value is None:
+        return None
+    try:
+        rows = [[float(x), float(y)] for x, y in value]
+    except (TypeError, ValueError):
+        raise InvalidValue(field, "expected (M, 2) px marker positions") from None
+    if len(rows) > MAX_STS_MARKERS:
+        raise InvalidValue(field, f"{len(rows)} markers; at most {MAX_STS_MARKERS}")
+    if not all(math.isfinite(c) for r in rows for c in r):
+        raise InvalidValue(field, "marker positions must be finite")
+    return to_json(field, {"markers": rows})
+
+
+def read_sts_reference(text: str | None) -> Any:
+    """The (M, 2) float64 array :func:`sts_reference` stored, or None."""
+    if text is None:
+        return None
+    import numpy as np
+
+    return np.asarray(json.loads(text)["markers"], dtype=np.float64).reshape(-1, 2)

@@ -121,6 +121,9 @@ class StsProcessor:
         self._depth: SpacingDepth | None = None
         self._last_reference_count = 0
         self._pitch = 0.0
+        #: how often the tracking restarted (:meth:`reset`): a recorder compares counts to
+        #: tell a frame read on from one read from a fresh reference
+        self.restarts = 0
         self.reset(reference)
 
     @property
@@ -138,6 +141,7 @@ class StsProcessor:
         reference: None (the next good tactile frame becomes the reference), a
         no-contact frame (H, W, 3) uint8, or stored (M, 2) px markers.
         """
+        self.restarts += 1
         self._tracker = None
         self._depth = None
         self._contact.reset()

@@ -154,12 +154,17 @@ class BenchCodecsConfig:
                 raise ConfigError(f"--only {name!r}: unknown codec; valid: {', '.join(names)}")
 
 
-def live_wrench(frames: Sequence[np.ndarray]) -> np.ndarray:
-    """(T, 4) F~ of the STS pipeline run from the first frame on ``frames``."""
-    from backend.sts.processor import StsProcessor
+def live_wrench(
+    frames: Sequence[np.ndarray], references: Sequence[np.ndarray | None] | None = None
+) -> np.ndarray:
+    """(T, 4) F~ of the STS pipeline run on tactile ``frames`` as the rig ran it: from the
+    tracker restarts the episode recorded (``references``, each step's ``sts_reference``;
+    see :func:`backend.sts.stream.reprocess`), or from the first frame without them."""
+    from backend.sts.stream import reprocess
 
-    proc = StsProcessor()
-    return np.array([proc.process(f).wrench for f in frames], float)
+    refs = list(references) if references is not None else [None] * len(frames)
+    readings = reprocess(("tactile", f, r) for f, r in zip(frames, refs, strict=True))
+    return np.array([r.wrench for r in readings if r is not None], float)
 
 
 def wrench_error(decoded: np.ndarray, live: np.ndarray, contact: np.ndarray) -> dict[str, Any]:
@@ -216,6 +221,7 @@ def _episodes(cfg: BenchCodecsConfig, scratch: Path) -> list[dict[str, Any]]:
                     "id": episode_id,
                     "wrist": [s.images["wrist"] for s in steps],
                     "sts": [s.images["sts"] for s in tactile],
+                    "sts_reference": [s.sts_reference for s in tactile],
                     "contact": np.array([s.contact for s in tactile], bool),
                 }
             )
@@ -248,7 +254,9 @@ def _measure_codec(codec: Codec, episodes: list[dict[str, Any]], camera: str) ->
             )
         )
         if camera == "sts":
-            errors.append(wrench_error(live_wrench(decoded), ep["live"], ep["contact"]))
+            errors.append(
+                wrench_error(live_wrench(decoded, ep["sts_reference"]), ep["live"], ep["contact"])
+            )
     row: dict[str, Any] = {
         "codec": codec.name,
         "camera": camera,
@@ -272,7 +280,7 @@ def measure(cfg: BenchCodecsConfig, scratch: Path) -> dict[str, Any]:
     if not episodes:
         raise ConfigError("no episodes with both cameras to measure")
     for ep in episodes:
-        ep["live"] = live_wrench(ep["sts"])
+        ep["live"] = live_wrench(ep["sts"], ep["sts_reference"])
     rows: list[dict[str, Any]] = []
     chosen: Callable[[Codec], bool] = lambda c: not cfg.only or c.name in cfg.only  # noqa: E731
     for codec in filter(chosen, candidates()):

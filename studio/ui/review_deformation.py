@@ -64,7 +64,9 @@ class DeformationReview:
             steps = st.get_steps(
                 self.session.store, episode_id=self.episode_id, images=True, cameras=("sts",)
             )
-            frames = [(s.sts_mode, s.images["sts"]) for s in steps if "sts" in s.images]
+            frames = [
+                (s.sts_mode, s.images["sts"], s.sts_reference) for s in steps if "sts" in s.images
+            ]
             stats = recording_deformation(frames)  # type: ignore[arg-type]
         except (st.StoreError, StsError) as exc:
             self.session.error(exc, "Deformation statistics failed")

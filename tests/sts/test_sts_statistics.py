@@ -102,11 +102,11 @@ def test_a_recorded_stream_is_summarised_as_the_review_tab_shows_it(sensor):
     from studio.ui.review_deformation import describe
 
     frames, grid, final = sheared_frames(sensor, 3.0, 0.0)
-    stream = [("visual", sensor.visual())] + [("tactile", f) for f in frames]
+    stream = [("visual", sensor.visual(), None)] + [("tactile", f, None) for f in frames]
     stats = recording_deformation(stream)
     assert stats["tactile_frames"] == len(frames) and stats["reference_markers"] == len(grid)
     truth = np.percentile(np.linalg.norm(final - grid, axis=1), 95) / sensor.pitch
     assert stats["disp_p95_pitch"]["max"] == pytest.approx(truth, abs=0.05)
     assert "contact frames" in describe(stats) and "pitch" in describe(stats)
-    idle = recording_deformation([("tactile", sensor.tactile())] * 3)
+    idle = recording_deformation([("tactile", sensor.tactile(), None)] * 3)
     assert idle["contact_frames"] == 0 and "no contact frames" in describe(idle)
