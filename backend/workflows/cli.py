@@ -173,13 +173,18 @@ def run_variants(cfg: VariantsConfig) -> int:
         except st.NoActiveCalibration as exc:
             raise ConfigError(str(exc)) from None
     print(
-        f"{len(done.episodes)}/{done.replays} {request.variant} replays succeeded"
-        + (f"; dataset {done.dataset!r}" if done.dataset else "")
+        f"{done.succeeded}/{done.replays} {request.variant} replays succeeded"
+        + (f"; dataset {done.dataset!r} ({len(done.episodes)} replays)" if done.dataset else "")
     )
     if cfg.json:
         print(
             json.dumps(
-                {"dataset": done.dataset, "episodes": done.episodes, "replays": done.replays}
+                {
+                    "dataset": done.dataset,
+                    "episodes": done.episodes,
+                    "replays": done.replays,
+                    "succeeded": done.succeeded,
+                }
             )
         )
     return 0 if done.episodes else 1

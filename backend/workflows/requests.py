@@ -328,14 +328,22 @@ class VariantsRequest:
             "tactile_only / visual_only: force match if a calibration is active", flag="fm"
         ),
     )
+    keep_failed: bool = field(
+        default=False,
+        metadata=_help(
+            "also put the replays that ran to the end but failed in the new dataset (the "
+            "paper's no-FM data is such suboptimal data; aborted replays never go in)"
+        ),
+    )
 
     def __post_init__(self) -> None:
         p = Problems()
         p.text("dataset", self.dataset)
         p.choice("variant", self.variant, VARIANTS, "variant")
         p.text("out", self.out, optional=True)
-        if not isinstance(self.force_matching, bool):
-            p.add("force_matching", f"must be true or false, got {self.force_matching!r}")
+        for name in ("force_matching", "keep_failed"):
+            if not isinstance(getattr(self, name), bool):
+                p.add(name, f"must be true or false, got {getattr(self, name)!r}")
         p.raise_if_any()
 
     @classmethod

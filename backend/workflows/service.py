@@ -272,14 +272,17 @@ def raw_ids_of(store: st.Store, dataset: str) -> list[int]:
 
 @dataclass
 class Variants:
-    """What :func:`variants` did: the successful replays, the new dataset (None when none
-    succeeded or it was cancelled), the raw demos there were and how many were replayed."""
+    """What :func:`variants` did: the replays put in the new dataset (the successful ones,
+    and with ``keep_failed`` the complete failed ones too), the new dataset (None when
+    there were none or it was cancelled), the raw demos there were, how many were
+    replayed and how many succeeded."""
 
     episodes: list[int]
     dataset: str | None
     replays: int
     replayed: int
     cancelled: bool = False
+    succeeded: int = 0
 
 
 def variants(
@@ -290,7 +293,8 @@ def variants(
     should_stop: Callable[[], bool] | None = None,
 ) -> Variants:
     """Re-replay every raw demo behind ``request.dataset`` as ``request.variant`` on a
-    headless twin; the successful replays become dataset ``request.out_name``.
+    headless twin; the successful replays (and with ``request.keep_failed`` the failed ones
+    that ran to the end) become dataset ``request.out_name``.
 
     on_replay(done, total, succeeded) after each replay; should_stop() before each (True:
     stop, store no dataset, return with ``cancelled``). ConfigError for an unknown dataset
@@ -311,11 +315,12 @@ def variants(
         and st.active_calibration(store) is not None  # optional here: no refusal
     )
     done: list[int] = []
+    succeeded = 0
     rig = HeadlessRig(store=store)
     try:
         for k, rid in enumerate(raw_ids):
             if should_stop is not None and should_stop():
-                return Variants(done, None, len(raw_ids), k, cancelled=True)
+                return Variants(done, None, len(raw_ids), k, cancelled=True, succeeded=succeeded)
             if variant in ("no_fm", "fm"):
                 try:
                     copied_switch(store, rid)
@@ -325,21 +330,24 @@ def variants(
             else:
                 labels = "tactile" if variant == "tactile_only" else "visual"
             ((_, res),) = replay_dataset(rig, store, [rid], fm=fm, labels=labels)
-            if res.outcome == "success":
+            succeeded += res.outcome == "success"
+            if res.outcome == "success" or (request.keep_failed and res.outcome == "failure"):
                 done.append(res.episode_id)
             if on_replay is not None:
-                on_replay(k + 1, len(raw_ids), len(done))
+                on_replay(k + 1, len(raw_ids), succeeded)
     finally:
         rig.close()
     name = None
     if done:
+        kept = len(done) - succeeded
         name = st.create_dataset(
             store,
             name=request.out_name,
             episode_ids=done,
-            description=f"{variant} variant of {request.dataset}",
+            description=f"{variant} variant of {request.dataset}"
+            + (f" ({succeeded} succeeded, {kept} failed kept)" if kept else ""),
         ).name
-    return Variants(done, name, len(raw_ids), len(raw_ids))
+    return Variants(done, name, len(raw_ids), len(raw_ids), succeeded=succeeded)
 
 
 # ---------------------------------------------------------------- force errors

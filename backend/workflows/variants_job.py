@@ -4,7 +4,7 @@ Re-replays every raw demo behind a dataset as another variant (DESIGN.md section
 workflow 4) and stores the successful replays as a new dataset: the job's shell around
 :func:`backend.workflows.service.variants`. Config: the keys of
 :class:`backend.workflows.requests.VariantsRequest` (``dataset``, ``variant``, ``out``,
-``force_matching``).
+``force_matching``, ``keep_failed``).
 
 Each replay runs on the job's own twin and is stored like any other. Progress is the
 fraction of raw demos replayed; cancelling stops after the replay in flight.
@@ -66,9 +66,14 @@ def _run(store: st.Store, data_dir: Path, job: Any, watch: CancelWatch) -> int:
         store,
         job_id=job.id,
         status="succeeded",
-        result={"episodes": out.episodes, "dataset": out.dataset, "replays": out.replays},
-        message=f"{len(out.episodes)}/{out.replays} {request.variant} replays succeeded"
-        + (f"; dataset {out.dataset!r}" if out.dataset else ""),
+        result={
+            "episodes": out.episodes,
+            "dataset": out.dataset,
+            "replays": out.replays,
+            "succeeded": out.succeeded,
+        },
+        message=f"{out.succeeded}/{out.replays} {request.variant} replays succeeded"
+        + (f"; dataset {out.dataset!r} ({len(out.episodes)} replays)" if out.dataset else ""),
     )
     return EXIT_OK
 

@@ -120,23 +120,24 @@ def test_bad_replay_and_verdict_bodies_are_refused(s: Served, raw_id: int) -> No
 
 
 def test_the_operators_verdict_overrides_the_twins_check_and_is_recorded(s: Served) -> None:
-    # plain replays of a close task succeed on the twin: the check will say success
+    # a plain replay slips off the knob on the twin, as on the real rig: the check will
+    # say failure, and the operator, who saw it otherwise, says success
     run = _wait(s, _start(s, "scripted-demo", {"task": "GlassKnobClose", "seed": 2}))
     assert run["result"]["outcome"] == "success", run
     close_id = run["result"]["episode_id"]
     run_id = _start(s, "replay", {"raw_episode_id": close_id, "force_matching": False})
     _wait(s, run_id, until=_replaying(3))
     r = s.http.post(
-        "/rig/verdict", json={"outcome": "failure", "reason": "finger slipped"}, headers=ALICE
+        "/rig/verdict", json={"outcome": "success", "reason": "closed by hand"}, headers=ALICE
     )
     assert r.status_code == 200, r.text
     run = _wait(s, run_id)
     assert run["status"] == "succeeded", run
     assert run["operator"]["verdict"]["by"] == "alice"
     ep = s.http.get(f"/episodes/{run['result']['episode_id']}").json()
-    assert ep["outcome"] == "failure" and ep["failure_reason"] == "finger slipped"
-    assert "operator verdict: failure" in ep["notes"] and "by alice" in ep["notes"]
-    assert "the automatic check said success" in ep["notes"]
+    assert ep["outcome"] == "success"
+    assert "operator verdict: success (closed by hand)" in ep["notes"] and "by alice" in ep["notes"]
+    assert "the automatic check said failure" in ep["notes"]
 
 
 def test_teach_over_http_with_the_hand_target_and_finish(s: Served) -> None:
