@@ -136,7 +136,7 @@ def run_replay(cfg: ReplayConfig) -> int:
         + (f"; {failed} failed in the twin (aborted, kept for review)" if failed else "")
     )
     if done.dataset is not None:
-        print(f"dataset {done.dataset!r} holds {ok} replays")
+        print(f"dataset {done.dataset!r} holds {len(done.kept)} replays")
     if cfg.json:
         print(
             json.dumps(
@@ -146,10 +146,11 @@ def run_replay(cfg: ReplayConfig) -> int:
                     "replays": len(results),
                     "twin_failures": failed,
                     "episodes": [r.episode_id for r in results],
+                    "dataset_episodes": done.kept,
                 }
             )
         )
-    return 0 if done.episodes else 1
+    return 0 if done.kept else 1
 
 
 @dataclass(frozen=True, kw_only=True)

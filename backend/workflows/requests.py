@@ -290,14 +290,24 @@ class ReplayEpisodeRequest(ReplayOptions):
 
 @dataclass(frozen=True, kw_only=True)
 class ReplayDatasetRequest(ReplayOptions):
-    """Replay every raw demo of a dataset; the successful replays become a new dataset."""
+    """Replay every raw demo of a dataset; the successful replays (with ``keep_failed``
+    also the failed ones that ran to the end) become a new dataset."""
 
     dataset: str = field(metadata=_help("dataset of raw demos to replay", positional=True))
     out: str | None = field(default=None, metadata=_help("name of the dataset of replays"))
+    keep_failed: bool = field(
+        default=False,
+        metadata=_help(
+            "also put the replays that ran to the end but failed in the dataset (the paper's "
+            "no-FM data is such suboptimal data; aborted replays never go in)"
+        ),
+    )
 
     def _check(self, p: Problems) -> None:
         p.text("dataset", self.dataset)
         p.text("out", self.out, optional=True)
+        if not isinstance(self.keep_failed, bool):
+            p.add("keep_failed", f"must be true or false, got {self.keep_failed!r}")
         super()._check(p)
 
     @property

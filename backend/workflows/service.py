@@ -216,14 +216,23 @@ def replay_dataset(rig, store: st.Store, raw_ids, *, fm: bool, labels: str):
 @dataclass
 class Replayed:
     """What :func:`replay` did: [(raw id, ReplayResult)] and the dataset of the
-    successful replays (None when none succeeded)."""
+    successful replays, and with ``keep_failed`` the complete failed ones too (None when
+    there were none)."""
 
     results: list
     dataset: str | None
+    keep_failed: bool = False
 
     @property
     def episodes(self) -> list[int]:
+        """The successful replays."""
         return [r.episode_id for _, r in self.results if r.outcome == "success"]
+
+    @property
+    def kept(self) -> list[int]:
+        """The replays the dataset holds."""
+        keep = ("success", "failure") if self.keep_failed else ("success",)
+        return [r.episode_id for _, r in self.results if r.outcome in keep]
 
 
 def replay(store: st.Store, request: ReplayDatasetRequest) -> Replayed:
@@ -245,13 +254,17 @@ def replay(store: st.Store, request: ReplayDatasetRequest) -> Replayed:
         )
     finally:
         rig.close()
-    done = Replayed(results, None)
-    if done.episodes:
+    done = Replayed(results, None, request.keep_failed)
+    if done.kept:
+        failed = len(done.kept) - len(done.episodes)
         ds = st.create_dataset(
             store,
             name=request.out_name,
-            episode_ids=done.episodes,
-            description=f"successful replays of {request.dataset}",
+            episode_ids=done.kept,
+            description=f"successful replays of {request.dataset}"
+            if not failed
+            else f"complete replays of {request.dataset}: {len(done.episodes)} succeeded, "
+            f"{failed} failed kept (suboptimal data, as in the paper)",
         )
         done.dataset = ds.name
     return done

@@ -70,6 +70,27 @@ def test_force_matched_replay_reproduces_the_demo_force_and_plain_replay_does_no
     assert fm_err < 0.2, fm_err  # DESIGN section 6: within 20 % in contact
     assert plain_err > fm_err + 0.25, (fm_err, plain_err)  # plain: markedly worse
     assert fm.outcome == "success"
+    # and, as on the real rig (the paper's section 9), the plain replay slips off the knob
+    assert plain.outcome == "failure", plain.reason
+
+
+def test_a_plain_replay_dataset_keeps_the_failed_replays_when_asked(store, raw_demos, capsys):
+    import json
+
+    st.create_dataset(
+        store, name="knob-close", episode_ids=[raw_demos["GlassKnobClose"].episode_id]
+    )
+    data = str(store.path.parent)
+    args = ["replay", "knob-close", "--no-fm", "--data", data, "--json"]
+    assert main([*args, "--out", "plain"]) == 1  # it slipped: no dataset
+    assert "0/1 replays succeeded" in capsys.readouterr().out
+    assert main([*args, "--out", "kept", "--keep-failed"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["dataset"] == "kept" and out["success"] == 0 and len(out["dataset_episodes"]) == 1
+    kept = st.get_dataset(store, name="kept")
+    assert "0 succeeded, 1 failed kept" in kept.description
+    (ep_id,) = st.resolve_dataset(store, name="kept")
+    assert st.get_episode(store, episode_id=ep_id).outcome == "failure"
 
 
 def test_cli_refuses_bad_input_with_a_message(tmp_path, capsys):
