@@ -170,11 +170,14 @@ def fit_piecewise(
     if best is None:
         return fit_linear(axis, e, f)
     _, knee, s1, s2 = best
-    if s1 <= 0 or s2 <= 0:
+    # a first segment that falls by less than 2 % of the reading's spread is a dead zone
+    # read as flat (see below), not a reading that falls as the press deepens
+    if s1 * knee < -0.02 * float(np.ptp(f)) or s2 <= 0:
         raise CalibrationRefused(
             f"axis {axis}: the normal reading is not monotonic in the press depth "
             f"(slopes {s1:.3g}, {s2:.3g}); check the calibration object is fixed and the sensor in tactile mode"
         )
+    s1 = max(s1, 1e-3 * s2)  # strictly increasing, so every reading inverts to one error
     fit = AxisFit(
         axis,
         "piecewise",
@@ -188,7 +191,11 @@ def fit_piecewise(
         f_max=float(f.max()),
         n=int(e.size),
     )
-    _require_slope(axis, min(s1, s2) if np.ptp(e) > 0 else s1, e, f)
+    # the first segment may be near flat: a spacing-based depth is blind to a contact
+    # patch narrower than the dot pitch, so a coarse grid reads ~0 for the first mm of a
+    # press (a dead zone the two segments represent); what must not be flat is the
+    # segment beyond the knee, where the reading follows the press
+    _require_slope(axis, s2 if np.ptp(e) > 0 else s1, e, f)
     return AxisFit(**{**asdict(fit), "r2": _r2(f, fit.predict(e))})
 
 

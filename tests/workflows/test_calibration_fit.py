@@ -49,6 +49,21 @@ def test_piecewise_fit_finds_the_knee():
     assert abs(fit.slope - 4.0) < 0.3 and abs(fit.slope2 - 2.0) < 0.1
 
 
+def test_a_reading_blind_to_the_first_millimetres_is_fitted_not_refused():
+    # the real-matched optics' coarse dot grid reads ~0 until the patch spans a pitch
+    e = np.linspace(0, 0.016, 26)
+    f = np.where(e < 0.004, 0.0, 2.5 * (e - 0.004))
+    fit = fit_piecewise("z", e, f)
+    assert fit.r2 > 0.98 and fit.slope < 0.5 < fit.slope2
+    e_test = np.linspace(0.006, 0.015, 10)
+    np.testing.assert_allclose(fit.invert(fit.predict(e_test)), e_test, atol=1e-6)
+    # a reading flat over the whole range is still refused
+    with pytest.raises(CalibrationRefused, match=r"flat|monotonic"):
+        fit_piecewise("z", e, 0.5 + 1e-3 * e)
+    with pytest.raises(CalibrationRefused, match="flat"):  # rises, then saturates
+        fit_piecewise("z", e, np.minimum(e, 0.004) * 5.0 + 1e-4 * e)
+
+
 def test_too_few_points_are_refused():
     e, f = _press_data(n=6)
     with pytest.raises(CalibrationRefused, match="only 6 samples"):
