@@ -10,6 +10,14 @@ COMMANDS = [
         config="backend.workflows.sensor_bench:SensorBenchConfig",
         run="backend.workflows.sensor_bench:run",
         help="simulated STS: visual/tactile/processing ms per frame and F~ vs K e R^2 over the calibration motions",
+        twin=True,
+    ),
+    Command(
+        name="bench deformation",
+        config="backend.workflows.deformation_bench:BenchDeformationConfig",
+        run="backend.workflows.deformation_bench:run",
+        help="the twin's STS marker motion on scripted demos per task against real STS footage",
+        twin=True,
     ),
     Command(
         name="bench store",

@@ -1,0 +1,247 @@
+"""``sts-studio bench deformation``: the twin's STS footage against the real sensor's.
+
+Per task, scripted raw demos are taught through the rig into a scratch store (as
+``collect`` does), and each demo's recorded STS stream is run through the pipeline as
+the rig ran it (:func:`backend.sts.stream.reprocess`, with the tracker restarts the
+episode recorded). Over each demo's contact frames (the processor's contact flag):
+
+- ``markers``, ``pitch_px``: reference markers and their median pitch;
+- ``p95_pitch``: the typical frame's 95th-percentile marker displacement in pitches
+  (the median over contact frames), ``max_pitch``: the largest displacement seen;
+- ``unmatched``: the median share of reference markers the tracker did not match;
+- ``shear_corr``: the correlation over contact steps of F~x and F~y with the true
+  shear force on the membrane (tool x and y, the twin's ground truth recorded with each
+  step), i.e. how well the tracked markers follow what the finger feels.
+
+A task row gives the range over demos. :data:`REAL` is what the same processor measures
+on real STS footage at 212 x 120 (DESIGN.md section 4; issue 15's figures), and
+:func:`targets` says which of the twin's figures are in the band of the real ones.
+The twin's optics preset is ``--sts-optics`` (or ``$STS_STUDIO_STS_OPTICS``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.configs import ConfigError
+
+log = logging.getLogger(__name__)
+
+#: Real STS footage at 212 x 120 through the same processor: markers, pitch px, the
+#: 95th-percentile displacement (pitches) in contact frames, the largest (pitches),
+#: the unmatched share (authors' public drawer and wiping clips; facts only).
+REAL = {
+    "markers": (135, 139),
+    "pitch_px": (7.0, 7.7),
+    "p95_pitch": (0.26, 0.57),
+    "max_pitch": (0.45, 0.7),
+    "unmatched": (0.31, 0.38),
+}
+#: The bands the twin should be in (issue 15): p95 within 0.2-0.7 pitch, the largest
+#: within 1 pitch, marker count and pitch within 20 % of the real sensor's.
+P95_BAND = (0.2, 0.7)
+MAX_PITCH = 1.0
+COUNT_TOLERANCE = 0.2
+
+
+@dataclass(frozen=True)
+class BenchDeformationConfig:
+    """Options of ``sts-studio bench deformation``."""
+
+    tasks: list[str] = field(
+        default_factory=list, metadata={"help": "tasks to teach (default: all four)"}
+    )
+    demos: int = field(default=5, metadata={"help": "scripted demos per task (1..20)"})
+    seed: int = field(default=0, metadata={"help": "first demo seed"})
+    data: Path | None = field(
+        default=None, metadata={"help": "scratch data folder (default: a temporary one)"}
+    )
+    json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
+
+    def __post_init__(self) -> None:
+        from sim.tasks import TASKS
+
+        if not 1 <= self.demos <= 20:
+            raise ConfigError(f"--demos {self.demos}: must be in 1..20")
+        if self.seed < 0:
+            raise ConfigError(f"--seed {self.seed}: must be >= 0")
+        for task in self.tasks:
+            if task not in TASKS:
+                raise ConfigError(f"--tasks {task!r}: unknown task; valid: {', '.join(TASKS)}")
+
+
+def _corr(a: np.ndarray, b: np.ndarray) -> float | None:
+    if len(a) < 3 or np.std(a) < 1e-12 or np.std(b) < 1e-12:
+        return None
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def episode_deformation(steps: list) -> dict[str, Any] | None:
+    """One recorded episode's figures (see the module docstring); None without a tactile
+    frame. ``steps``: its :class:`backend.store.Step` list with STS images loaded."""
+    from backend.sts.stream import reprocess
+
+    frames = [s for s in steps if "sts" in s.images]
+    readings = list(reprocess((s.sts_mode, s.images["sts"], s.sts_reference) for s in frames))
+    rows = [(s, r) for s, r in zip(frames, readings, strict=True) if r is not None]
+    if not rows:
+        return None
+    contact = [(s, r) for s, r in rows if r.contact and r.deformation is not None]
+    markers = max((len(r.reference) for _, r in rows if r.has_reference), default=0)
+    out: dict[str, Any] = {"tactile_frames": len(rows), "contact_frames": len(contact)}
+    out["markers"] = markers
+    if not contact:
+        return {**out, "pitch_px": None, "p95_pitch": None, "max_pitch": None}
+    deform = [r.deformation for _, r in contact]
+    out["pitch_px"] = float(np.median([d.pitch_px for d in deform]))
+    out["p95_pitch"] = float(np.median([d.disp_p95_pitch for d in deform]))
+    out["max_pitch"] = float(max(d.disp_max_pitch for d in deform))
+    out["unmatched"] = float(np.median([d.unmatched for d in deform]))
+    truth = [s.ground_truth or {} for s, _ in contact]
+    true_f = np.array([t.get("wrench", [0.0] * 6)[:2] for t in truth], float).reshape(-1, 2)
+    est = np.array([r.wrench[:2] for _, r in contact], float).reshape(-1, 2)
+    out["shear_corr"] = [_corr(est[:, i], true_f[:, i]) for i in range(2)]
+    return out
+
+
+def _span(values: list[float | None]) -> list[float] | None:
+    vals = [v for v in values if v is not None]
+    return [float(min(vals)), float(max(vals))] if vals else None
+
+
+def _mean(values: list[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(np.mean(vals)) if vals else None
+
+
+def targets(row: dict[str, Any]) -> dict[str, bool | None]:
+    """Which of a task row's figures are in the real sensor's band (None: no data)."""
+
+    def within(span, lo: float, hi: float) -> bool | None:
+        return None if span is None else bool(lo <= span[0] and span[1] <= hi)
+
+    count, pitch = float(np.mean(REAL["markers"])), float(np.mean(REAL["pitch_px"]))
+    tol = COUNT_TOLERANCE
+    return {
+        "p95_pitch": within(row["p95_pitch"], *P95_BAND),
+        "max_pitch": within(row["max_pitch"], 0.0, MAX_PITCH),
+        "markers": within(row["markers"], count * (1 - tol), count * (1 + tol)),
+        "pitch_px": within(row["pitch_px"], pitch * (1 - tol), pitch * (1 + tol)),
+    }
+
+
+def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
+    from backend import store as st
+    from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos
+    from sim.sts.config import STS_OPTICS_ENV
+    from sim.tasks import TASKS
+
+    t0 = time.perf_counter()
+    tasks = list(cfg.tasks) or list(TASKS)
+    store = st.Store.open_in(scratch)
+    result: dict[str, Any] = {
+        "sts_optics": os.environ.get(STS_OPTICS_ENV) or "default",
+        "demos": cfg.demos,
+        "seed": cfg.seed,
+        "real": {k: list(v) for k, v in REAL.items()},
+        "tasks": {},
+    }
+    try:
+        for task in tasks:
+            rig = HeadlessRig(store=store)
+            try:
+                results = collect_demos(rig, task, range(cfg.seed, cfg.seed + cfg.demos))
+            finally:
+                rig.close()
+            demos = []
+            for r in results:
+                if r.episode_id is None or r.outcome != "success":
+                    continue
+                steps = st.get_steps(store, episode_id=r.episode_id, images=True, cameras=("sts",))
+                figures = episode_deformation(steps)
+                if figures is not None:
+                    demos.append(figures)
+            row: dict[str, Any] = {
+                "demos": len(demos),
+                "failed": len(results) - len(demos),
+                "markers": _span([d["markers"] for d in demos]),
+                "pitch_px": _span([d["pitch_px"] for d in demos]),
+                "p95_pitch": _span([d["p95_pitch"] for d in demos]),
+                "max_pitch": _span([d["max_pitch"] for d in demos]),
+                "unmatched": _span([d.get("unmatched") for d in demos]),
+                "shear_corr": [
+                    _mean([(d.get("shear_corr") or [None, None])[i] for d in demos])
+                    for i in range(2)
+                ],
+            }
+            row["in_band"] = targets(row)
+            result["tasks"][task] = row
+            log.info("bench deformation: %s done", task)
+    finally:
+        store.close()
+    result["wall_s"] = round(time.perf_counter() - t0, 1)
+    return result
+
+
+def _fmt(span: list[float] | None, spec: str) -> str:
+    if span is None:
+        return "-"
+    lo, hi = (format(v, spec) for v in span)
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
+def _table(result: dict[str, Any]) -> str:
+    real = result["real"]
+    lines = [
+        f"STS optics {result['sts_optics']!r}, {result['demos']} scripted demos per task "
+        f"from seed {result['seed']} (ranges over demos; * outside the real sensor's band)",
+        f"{'task':<16}{'markers':>9}{'pitch px':>11}{'p95 pitch':>12}{'max pitch':>12}"
+        f"{'unmatched':>12}{'shear corr x/y':>16}",
+    ]
+    for task, row in result["tasks"].items():
+        band = row["in_band"]
+
+        def mark(key: str, text: str, band=band) -> str:
+            return text + ("*" if band.get(key) is False else "")
+
+        corr = "/".join("-" if c is None else f"{c:.2f}" for c in row["shear_corr"])
+        unmatched = row["unmatched"]
+        um = "-" if unmatched is None else _fmt([100 * u for u in unmatched], ".0f") + " %"
+        lines.append(
+            f"{task:<16}{mark('markers', _fmt(row['markers'], '.0f')):>9}"
+            f"{mark('pitch_px', _fmt(row['pitch_px'], '.2f')):>11}"
+            f"{mark('p95_pitch', _fmt(row['p95_pitch'], '.2f')):>12}"
+            f"{mark('max_pitch', _fmt(row['max_pitch'], '.2f')):>12}{um:>12}{corr:>16}"
+            + (f"  ({row['failed']} demos failed)" if row["failed"] else "")
+        )
+    lines.append(
+        f"{'real STS':<16}{_fmt(real['markers'], '.0f'):>9}{_fmt(real['pitch_px'], '.1f'):>11}"
+        f"{_fmt(real['p95_pitch'], '.2f'):>12}{'<= 0.7':>12}"
+        f"{_fmt([100 * u for u in real['unmatched']], '.0f') + ' %':>12}"
+    )
+    lines.append(
+        f"bands: p95 {P95_BAND[0]}-{P95_BAND[1]} pitch, largest <= {MAX_PITCH} pitch, "
+        f"markers and pitch within {COUNT_TOLERANCE:.0%} of the real sensor's"
+    )
+    lines.append(f"wall {result['wall_s']:.0f} s")
+    return "\n".join(lines)
+
+
+def run(cfg: BenchDeformationConfig) -> int:
+    from backend.workflows.store_bench import scratch_folder
+
+    with scratch_folder(cfg.data, "deformation") as scratch:
+        result = measure(cfg, scratch)
+    print(_table(result))
+    if cfg.json:
+        print(json.dumps(result))
+    return 0
