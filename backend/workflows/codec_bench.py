@@ -21,7 +21,6 @@ a single frame costs decoding from the stream's start.
 from __future__ import annotations
 
 import io
-import json
 import logging
 import os
 import statistics
@@ -325,11 +324,6 @@ def _table(result: dict[str, Any]) -> str:
 
 
 def run(cfg: BenchCodecsConfig) -> int:
-    from backend.workflows.store_bench import scratch_folder
+    from backend.workflows.store_bench import run_in_scratch
 
-    with scratch_folder(cfg.data, "codecs") as scratch:
-        result = measure(cfg, scratch)
-    print(_table(result))
-    if cfg.json:
-        print(json.dumps(result))
-    return 0
+    return run_in_scratch(cfg, "codecs", measure, _table)

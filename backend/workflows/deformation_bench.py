@@ -21,7 +21,6 @@ The twin's optics preset is ``--sts-optics`` (or ``$STS_STUDIO_STS_OPTICS``).
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import time
@@ -237,11 +236,6 @@ def _table(result: dict[str, Any]) -> str:
 
 
 def run(cfg: BenchDeformationConfig) -> int:
-    from backend.workflows.store_bench import scratch_folder
+    from backend.workflows.store_bench import run_in_scratch
 
-    with scratch_folder(cfg.data, "deformation") as scratch:
-        result = measure(cfg, scratch)
-    print(_table(result))
-    if cfg.json:
-        print(json.dumps(result))
-    return 0
+    return run_in_scratch(cfg, "deformation", measure, _table)

@@ -22,7 +22,7 @@ import os
 import shutil
 import statistics
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -175,6 +175,23 @@ def scratch_folder(data: Path | None, name: str, *, keep: bool = False) -> Itera
     finally:
         if not keep:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+def run_in_scratch(
+    cfg: Any,
+    name: str,
+    measure: Callable[[Any, Path], dict[str, Any]],
+    table: Callable[[dict[str, Any]], str],
+) -> int:
+    """A benchmark's ``run``: ``measure(cfg, folder)`` in a scratch folder of
+    ``cfg.data`` (see :func:`scratch_folder`), then its table, and with ``cfg.json`` the
+    result as one JSON object on the last line."""
+    with scratch_folder(cfg.data, name) as scratch:
+        result = measure(cfg, scratch)
+    print(table(result))
+    if cfg.json:
+        print(json.dumps(result))
+    return 0
 
 
 def run(config: BenchStoreConfig) -> int:
