@@ -93,20 +93,24 @@ def episode_deformation(steps: list) -> dict[str, Any] | None:
     rows = [(s, r) for s, r in zip(frames, readings, strict=True) if r is not None]
     if not rows:
         return None
-    contact = [(s, r) for s, r in rows if r.contact and r.deformation is not None]
+    contact = []  # (step, reading, its deformation statistics) of the contact frames
+    for s, r in rows:
+        stats = r.deformation if r.contact else None
+        if stats is not None:
+            contact.append((s, r, stats))
     markers = max((len(r.reference) for _, r in rows if r.has_reference), default=0)
     out: dict[str, Any] = {"tactile_frames": len(rows), "contact_frames": len(contact)}
     out["markers"] = markers
     if not contact:
         return {**out, "pitch_px": None, "p95_pitch": None, "max_pitch": None}
-    deform = [r.deformation for _, r in contact]
+    deform = [d for _, _, d in contact]
     out["pitch_px"] = float(np.median([d.pitch_px for d in deform]))
     out["p95_pitch"] = float(np.median([d.disp_p95_pitch for d in deform]))
     out["max_pitch"] = float(max(d.disp_max_pitch for d in deform))
     out["unmatched"] = float(np.median([d.unmatched for d in deform]))
-    truth = [s.ground_truth or {} for s, _ in contact]
+    truth = [s.ground_truth or {} for s, _, _ in contact]
     true_f = np.array([t.get("wrench", [0.0] * 6)[:2] for t in truth], float).reshape(-1, 2)
-    est = np.array([r.wrench[:2] for _, r in contact], float).reshape(-1, 2)
+    est = np.array([r.wrench[:2] for _, r, _ in contact], float).reshape(-1, 2)
     out["shear_corr"] = [_corr(est[:, i], true_f[:, i]) for i in range(2)]
     return out
 
