@@ -11,7 +11,11 @@ episode recorded). Over each demo's contact frames (the processor's contact flag
 - ``unmatched``: the median share of reference markers the tracker did not match;
 - ``shear_corr``: the correlation over contact steps of F~x and F~y with the true
   shear force on the membrane (tool x and y, the twin's ground truth recorded with each
-  step), i.e. how well the tracked markers follow what the finger feels.
+  step), i.e. how well the tracked markers follow what the finger feels;
+- ``true_p95_pitch``, ``true_max_pitch``: the same two displacement figures from the
+  simulator's own dot positions in those frames, so a tracker that misreads (dots
+  jumping past its window take their neighbours' identities) shows as a gap between
+  the tracked and the true figures, and what the optics and mechanics do shows alone.
 
 A task row gives the range over demos. :data:`REAL` is what the same processor measures
 on real STS footage at 212 x 120 (DESIGN.md section 4; issue 15's figures), and
@@ -83,9 +87,15 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float | None:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-def episode_deformation(steps: list) -> dict[str, Any] | None:
+def episode_deformation(
+    steps: list, true_motion: list[tuple[float, float]] | None = None
+) -> dict[str, Any] | None:
     """One recorded episode's figures (see the module docstring); None without a tactile
-    frame. ``steps``: its :class:`backend.store.Step` list with STS images loaded."""
+    frame. ``steps``: its :class:`backend.store.Step` list with STS images loaded.
+    ``true_motion``: per tactile frame rendered for the episode, the simulator's own
+    95th-percentile and largest dot displacement in px (its last entries are the
+    recorded tactile frames); gives ``true_p95_pitch`` and ``true_max_pitch`` over the
+    same contact frames, so that what the tracker misreads shows beside what moved."""
     from backend.sts.stream import reprocess
 
     frames = [s for s in steps if "sts" in s.images]
@@ -93,11 +103,16 @@ def episode_deformation(steps: list) -> dict[str, Any] | None:
     rows = [(s, r) for s, r in zip(frames, readings, strict=True) if r is not None]
     if not rows:
         return None
+    moved = list(true_motion or [])
+    moved = moved[-len(rows) :] if len(moved) >= len(rows) else []
     contact = []  # (step, reading, its deformation statistics) of the contact frames
-    for s, r in rows:
+    true_contact = []  # the simulator's (p95, max) px in those frames
+    for k, (s, r) in enumerate(rows):
         stats = r.deformation if r.contact else None
         if stats is not None:
             contact.append((s, r, stats))
+            if moved:
+                true_contact.append(moved[k])
     markers = max((len(r.reference) for _, r in rows if r.has_reference), default=0)
     out: dict[str, Any] = {"tactile_frames": len(rows), "contact_frames": len(contact)}
     out["markers"] = markers
@@ -108,6 +123,10 @@ def episode_deformation(steps: list) -> dict[str, Any] | None:
     out["p95_pitch"] = float(np.median([d.disp_p95_pitch for d in deform]))
     out["max_pitch"] = float(max(d.disp_max_pitch for d in deform))
     out["unmatched"] = float(np.median([d.unmatched for d in deform]))
+    if true_contact and out["pitch_px"] > 0:
+        tm = np.array(true_contact, float) / out["pitch_px"]
+        out["true_p95_pitch"] = float(np.median(tm[:, 0]))
+        out["true_max_pitch"] = float(tm[:, 1].max())
     truth = [s.ground_truth or {} for s, _, _ in contact]
     true_f = np.array([t.get("wrench", [0.0] * 6)[:2] for t in truth], float).reshape(-1, 2)
     est = np.array([r.wrench[:2] for _, r, _ in contact], float).reshape(-1, 2)
@@ -141,6 +160,25 @@ def targets(row: dict[str, Any]) -> dict[str, bool | None]:
     }
 
 
+def watch_dots(sensor: Any, into: list[tuple[float, float]]) -> None:
+    """Append to ``into``, for every tactile frame ``sensor`` (the twin's
+    :class:`sim.sts.simulator.StsSimulator`) renders, its dots' true 95th-percentile and
+    largest displacement in px. The instance attribute shadows the method for this
+    benchmark's rig only."""
+    render = sensor.render
+
+    def watched(data: Any, mode: str, *args: Any, **kwargs: Any) -> Any:
+        image = render(data, mode, *args, **kwargs)
+        if mode == "tactile":
+            truth = sensor.ground_truth()
+            moved = np.linalg.norm(truth["dots_px"] - truth["dots_rest_px"], axis=1)
+            if len(moved):
+                into.append((float(np.percentile(moved, 95)), float(moved.max())))
+        return image
+
+    sensor.render = watched
+
+
 def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
     from backend import store as st
     from backend.workflows.headless import HeadlessRig
@@ -161,16 +199,22 @@ def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
     try:
         for task in tasks:
             rig = HeadlessRig(store=store)
+            motion: list[tuple[float, float]] = []
+            watch_dots(rig.backend.twin.sts, motion)  # type: ignore[attr-defined]
+            results, true_motion = [], []
             try:
-                results = collect_demos(rig, task, range(cfg.seed, cfg.seed + cfg.demos))
+                for seed in range(cfg.seed, cfg.seed + cfg.demos):
+                    motion.clear()
+                    results += collect_demos(rig, task, [seed])
+                    true_motion.append(list(motion))
             finally:
                 rig.close()
             demos = []
-            for r in results:
+            for r, truth in zip(results, true_motion, strict=True):
                 if r.episode_id is None or r.outcome != "success":
                     continue
                 steps = st.get_steps(store, episode_id=r.episode_id, images=True, cameras=("sts",))
-                figures = episode_deformation(steps)
+                figures = episode_deformation(steps, truth)
                 if figures is not None:
                     demos.append(figures)
             row: dict[str, Any] = {
@@ -180,6 +224,8 @@ def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
                 "pitch_px": _span([d["pitch_px"] for d in demos]),
                 "p95_pitch": _span([d["p95_pitch"] for d in demos]),
                 "max_pitch": _span([d["max_pitch"] for d in demos]),
+                "true_p95_pitch": _span([d.get("true_p95_pitch") for d in demos]),
+                "true_max_pitch": _span([d.get("true_max_pitch") for d in demos]),
                 "unmatched": _span([d.get("unmatched") for d in demos]),
                 "shear_corr": [
                     _mean([(d.get("shear_corr") or [None, None])[i] for d in demos])
@@ -208,7 +254,7 @@ def _table(result: dict[str, Any]) -> str:
         f"STS optics {result['sts_optics']!r}, {result['demos']} scripted demos per task "
         f"from seed {result['seed']} (ranges over demos; * outside the real sensor's band)",
         f"{'task':<16}{'markers':>9}{'pitch px':>11}{'p95 pitch':>12}{'max pitch':>12}"
-        f"{'unmatched':>12}{'shear corr x/y':>16}",
+        f"{'unmatched':>12}{'shear corr x/y':>16}{'true p95 / max':>19}",
     ]
     for task, row in result["tasks"].items():
         band = row["in_band"]
@@ -224,6 +270,7 @@ def _table(result: dict[str, Any]) -> str:
             f"{mark('pitch_px', _fmt(row['pitch_px'], '.2f')):>11}"
             f"{mark('p95_pitch', _fmt(row['p95_pitch'], '.2f')):>12}"
             f"{mark('max_pitch', _fmt(row['max_pitch'], '.2f')):>12}{um:>12}{corr:>16}"
+            f"{_fmt(row['true_p95_pitch'], '.2f') + ' / ' + _fmt(row['true_max_pitch'], '.2f'):>19}"
             + (f"  ({row['failed']} demos failed)" if row["failed"] else "")
         )
     lines.append(

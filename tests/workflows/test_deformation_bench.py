@@ -42,6 +42,8 @@ def test_a_demo_per_optics_gives_the_real_sensors_figures_beside_the_twins(
     assert row["markers"] == [markers, markers]
     # the knob is pulled: its markers move, and the tracked shear follows the true shear
     assert row["p95_pitch"][0] > 0.1 and row["max_pitch"][0] >= row["p95_pitch"][0]
+    # beside them, the simulator's own dot motion in the same frames
+    assert row["true_p95_pitch"][0] > 0.1 and row["true_max_pitch"][0] >= row["true_p95_pitch"][0]
     assert row["shear_corr"][0] > 0.8 and row["shear_corr"][1] > 0.8
     # 200 markers is more than 20 % over the real sensor's 135-139; 150 is within it
     assert row["in_band"]["markers"] is (markers == 150)
