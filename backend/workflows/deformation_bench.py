@@ -254,7 +254,7 @@ def _table(result: dict[str, Any]) -> str:
         f"STS optics {result['sts_optics']!r}, {result['demos']} scripted demos per task "
         f"from seed {result['seed']} (ranges over demos; * outside the real sensor's band)",
         f"{'task':<16}{'markers':>9}{'pitch px':>11}{'p95 pitch':>12}{'max pitch':>12}"
-        f"{'unmatched':>12}{'shear corr x/y':>16}{'true p95 / max':>19}",
+        f"{'unmatched':>12}{'shear corr x/y':>16}{'true p95 / max':>24}",
     ]
     for task, row in result["tasks"].items():
         band = row["in_band"]
@@ -270,7 +270,7 @@ def _table(result: dict[str, Any]) -> str:
             f"{mark('pitch_px', _fmt(row['pitch_px'], '.2f')):>11}"
             f"{mark('p95_pitch', _fmt(row['p95_pitch'], '.2f')):>12}"
             f"{mark('max_pitch', _fmt(row['max_pitch'], '.2f')):>12}{um:>12}{corr:>16}"
-            f"{_fmt(row['true_p95_pitch'], '.2f') + ' / ' + _fmt(row['true_max_pitch'], '.2f'):>19}"
+            f"{_fmt(row['true_p95_pitch'], '.2f') + ' / ' + _fmt(row['true_max_pitch'], '.2f'):>24}"
             + (f"  ({row['failed']} demos failed)" if row["failed"] else "")
         )
     lines.append(
