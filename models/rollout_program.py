@@ -148,7 +148,7 @@ def rollout_program(
             # strict: an over-cap step is refused, as an operator's is, not scaled
             applied = robot.apply_action(action[:ACTION_DELTA_DIM], strict=True)
         except SafetyError as exc:
-            why = f"policy action refused at step {steps}: {exc}"
+            why = f"policy action refused at step {steps}: {exc}; {judge.contact_story()}"
             if recording:
                 ctx.abort_episode(why)
             return RigRollout(episode_id, steps, "failure", why, aborted=True)

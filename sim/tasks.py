@@ -109,6 +109,19 @@ class EpisodeJudge:
         self.history.append({**truth, "contact": truth["handle_contact"]})
         return judge(self.spec, self.history, final)
 
+    def contact_story(self) -> str:
+        """Where the finger and the handle stood in the steps so far, in words, for a
+        reason that ends an episode early (a refused action): "the finger never touched
+        the handle", "the finger had left the handle N steps before" (N steps judged since
+        its last contact) or "the finger was on the handle"."""
+        touched = [k for k, h in enumerate(self.history) if h["contact"]]
+        if not touched:
+            return "the finger never touched the handle"
+        since = len(self.history) - 1 - touched[-1]
+        if since == 0:
+            return "the finger was on the handle"
+        return f"the finger had left the handle {since} step{'s' if since > 1 else ''} before"
+
 
 def judge(spec: TaskSpec, history: list[dict], final: bool) -> Outcome:
     """Decide success from the per-step ground truth so far.

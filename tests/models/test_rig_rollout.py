@@ -90,6 +90,8 @@ def test_a_refused_policy_action_aborts_the_rollout(trained, bias, why):
         finally:
             rig.close()
         assert res.aborted and res.outcome == "failure" and why in res.reason
+        # the reason says where the finger stood: refused at once, it never reached it
+        assert res.reason.endswith("; the finger never touched the handle")
         ep = st.get_episode(store, episode_id=res.episode_id)
         assert ep.status == "aborted" and why in (ep.abort_reason or "")
 

@@ -117,3 +117,17 @@ def test_env_renders_both_cameras(twin: Twin):
     obs, _ = env.reset(seed=0)
     assert obs["wrist_rgb"].shape == (120, 212, 3)
     assert obs["sts_rgb"].shape == (120, 212, 3)
+
+
+def test_an_early_end_says_where_the_finger_stood():
+    judge = EpisodeJudge(get_task("GlassKnobOpen"))
+    truth = {"door_angle": 0.0, "max_closing_speed": 0.0}
+    assert judge.contact_story() == "the finger never touched the handle"
+    for contact in (False, True, True):
+        judge.add({**truth, "handle_contact": contact}, final=False)
+    assert judge.contact_story() == "the finger was on the handle"
+    judge.add({**truth, "handle_contact": False}, final=False)
+    assert judge.contact_story() == "the finger had left the handle 1 step before"
+    for _ in range(25):
+        judge.add({**truth, "handle_contact": False}, final=False)
+    assert judge.contact_story() == "the finger had left the handle 26 steps before"
