@@ -51,6 +51,22 @@ def _series(*labels: str, colors=("#e6194b", "#3cb44b", "#4363d8", "#f58231")) -
     )
 
 
+def heading(ep: st.Episode) -> str:
+    """The opened episode's heading line: id, kind, task, seed, outcome (with the failure
+    reason), steps and status; a deleted or aborted episode says why."""
+    why = f" ({ep.failure_reason})" if ep.failure_reason else ""
+    status = {
+        "deleted": f"deleted: {ep.deleted_reason}",
+        "aborted": f"aborted: {ep.abort_reason}" if ep.abort_reason else "aborted",
+    }.get(ep.status, ep.status)
+    return (
+        f"**Episode {ep.id}** {ep.kind} · {ep.task} · seed {ep.seed} · "
+        f"**{ep.outcome}**{why} · {ep.step_count} steps · {status}"
+        + (f" · replay of {ep.parent_id}" if ep.parent_id else "")
+        + (f" · labels {', '.join(ep.labels)}" if ep.labels else "")
+    )
+
+
 class EpisodeSignals:
     """An episode's per-step signals as arrays (T rows)."""
 
@@ -245,14 +261,7 @@ class ReviewPanel:
         self.current = ep
         self.signals = EpisodeSignals(steps) if steps else None
         self.deformation.show(ep.id)
-        why = f" ({ep.failure_reason})" if ep.failure_reason else ""
-        status = f"deleted: {ep.deleted_reason}" if ep.status == "deleted" else ep.status
-        self.info.content = (
-            f"**Episode {ep.id}** {ep.kind} · {ep.task} · seed {ep.seed} · "
-            f"**{ep.outcome}**{why} · {ep.step_count} steps · {status}"
-            + (f" · replay of {ep.parent_id}" if ep.parent_id else "")
-            + (f" · labels {', '.join(ep.labels)}" if ep.labels else "")
-        )
+        self.info.content = heading(ep)
         self.set_outcome.value = ep.outcome
         self.failure_reason.value = ep.failure_reason or ""
         self.notes.value = ep.notes or ""
