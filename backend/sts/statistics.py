@@ -41,6 +41,19 @@ def reference_pitch(reference: np.ndarray) -> float:
     return float(np.median(dist[:, 1]))
 
 
+#: What this processor measures on real STS footage at 212 x 120 (the authors' public
+#: drawer and wiping clips; facts only, DESIGN.md section 4), the band a sensor's
+#: recordings are compared with: markers, pitch px, the 95th-percentile displacement
+#: (pitches) in contact frames, the largest (pitches), the unmatched share.
+REAL_STS: dict[str, tuple[float, float]] = {
+    "markers": (135, 139),
+    "pitch_px": (7.0, 7.7),
+    "p95_pitch": (0.26, 0.57),
+    "max_pitch": (0.45, 0.7),
+    "unmatched": (0.31, 0.38),
+}
+
+
 @dataclass(frozen=True)
 class FrameDeformation:
     """One frame's deformation statistics (px, and px / pitch in the ``_pitch`` fields).

@@ -17,8 +17,8 @@ episode recorded). Over each demo's contact frames (the processor's contact flag
   jumping past its window take their neighbours' identities) shows as a gap between
   the tracked and the true figures, and what the optics and mechanics do shows alone.
 
-A task row gives the range over demos. :data:`REAL` is what the same processor measures
-on real STS footage at 212 x 120 (DESIGN.md section 4; issue 15's figures), and
+A task row gives the range over demos. :data:`backend.sts.statistics.REAL_STS` is what
+the same processor measures on real STS footage at 212 x 120 (DESIGN.md section 4), and
 :func:`targets` says which of the twin's figures are in the band of the real ones.
 The twin's optics preset is ``--sts-optics`` (or ``$STS_STUDIO_STS_OPTICS``).
 """
@@ -34,20 +34,12 @@ from typing import Any
 
 import numpy as np
 
+from backend.sts.statistics import REAL_STS as REAL
+from backend.sts.statistics import summarise
 from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
 
-#: Real STS footage at 212 x 120 through the same processor: markers, pitch px, the
-#: 95th-percentile displacement (pitches) in contact frames, the largest (pitches),
-#: the unmatched share (authors' public drawer and wiping clips; facts only).
-REAL = {
-    "markers": (135, 139),
-    "pitch_px": (7.0, 7.7),
-    "p95_pitch": (0.26, 0.57),
-    "max_pitch": (0.45, 0.7),
-    "unmatched": (0.31, 0.38),
-}
 #: The bands the twin should be in (issue 15): p95 within 0.2-0.7 pitch, the largest
 #: within 1 pitch, marker count and pitch within 20 % of the real sensor's.
 P95_BAND = (0.2, 0.7)
@@ -118,11 +110,11 @@ def episode_deformation(
     out["markers"] = markers
     if not contact:
         return {**out, "pitch_px": None, "p95_pitch": None, "max_pitch": None}
-    deform = [d for _, _, d in contact]
-    out["pitch_px"] = float(np.median([d.pitch_px for d in deform]))
-    out["p95_pitch"] = float(np.median([d.disp_p95_pitch for d in deform]))
-    out["max_pitch"] = float(max(d.disp_max_pitch for d in deform))
-    out["unmatched"] = float(np.median([d.unmatched for d in deform]))
+    summary = summarise({"contact": True, "deformation": d.to_dict()} for _, _, d in contact)
+    out["pitch_px"] = summary["pitch_px"]
+    out["p95_pitch"] = summary["disp_p95_pitch"]["median"]
+    out["max_pitch"] = summary["disp_max_pitch"]["max"]
+    out["unmatched"] = summary["unmatched"]["median"]
     if true_contact and out["pitch_px"] > 0:
         tm = np.array(true_contact, float) / out["pitch_px"]
         out["true_p95_pitch"] = float(np.median(tm[:, 0]))
