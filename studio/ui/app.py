@@ -1,12 +1,14 @@
 """The viser app: shared live view and 3-D scene, one :class:`Session` per browser tab,
-and the 10 Hz UI loop.
+and the UI loop (at most 10 Hz).
 
 Threads: viser runs its own server thread and a pool for callbacks; callbacks only queue
 requests (rig commands, programs) or touch the store. :class:`UiApp` runs one loop
-thread that, every 0.1 s, takes the rig's latest snapshot and updates every view inside
-one ``server.atomic()`` block: the live panel, the 3-D arm, each tab's own hand handle
-(:mod:`studio.ui.hand`) and each tab's panels; it
-also renews the lease of tabs that hold control (the deadman heartbeat). The time the
+thread that takes the rig's latest snapshot as soon as it is published (at most one tick
+per 0.1 s, at least one per 0.2 s) and updates every view in two ``server.atomic()``
+blocks, sent one after the other: first the 2-D views (the live panel and each tab's
+panels), then the 3-D scene (the arm and each tab's own hand handle,
+:mod:`studio.ui.hand`); it also renews the lease of tabs that hold control (the deadman
+heartbeat). The time the
 loop spends per tick (ms) is kept in :attr:`UiApp.tick_ms` (last), :meth:`tick_stats`
 (mean / p95 / max over the last 300 ticks) and logged every 30 s.
 """
@@ -72,6 +74,7 @@ class UiApp:
         self._times: deque[float] = deque(maxlen=300)
         self.tick_ms: float | None = None
         self.ticks = 0
+        self._ticked_seq = -1  # the snapshot the last tick showed
         self.arm: Any = None  # ArmView, or None without the MJCF
         self.live: Any = None  # LivePanel
         #: where the answers of queued rig commands are handled (never in the rig thread)
@@ -160,10 +163,9 @@ class UiApp:
 
     # ------------------------------------------------------------ the loop
     def _loop(self) -> None:
-        next_t = time.monotonic()
-        last_log = next_t
+        last_log = time.monotonic()
         while not self._stop.is_set():
-            next_t += PERIOD_S
+            started = time.monotonic()
             try:
                 self.tick()
             except Exception:
@@ -178,11 +180,12 @@ class UiApp:
                     s["p95_ms"],
                     len(self.sessions),
                 )
-            delay = next_t - time.monotonic()
-            if delay < 0:
-                next_t = time.monotonic()
-            else:
-                self._stop.wait(delay)
+            # at most one tick per period; then the next as soon as the rig publishes a
+            # newer snapshot, and one period later at the latest (heartbeats, job views):
+            # a fixed 10 Hz would show a snapshot up to a period late (50 ms on average)
+            if self._stop.wait(max(0.0, started + PERIOD_S - time.monotonic())):
+                break
+            self.rig.hub.wait_newer(self._ticked_seq, timeout=PERIOD_S)
 
     def tick(self) -> None:
         """One UI update from the latest snapshot (see the module docstring)."""
@@ -193,8 +196,17 @@ class UiApp:
         sessions = list(self.sessions.values())
         for session in sessions:
             session.heartbeat()
-        with self.server.atomic():
+        self._ticked_seq = snap.seq
+        with self.server.atomic():  # the 2-D views (images, cues, text) in a window ...
             self.live.tick(snap, self.tick_ms)
+            for session in sessions:
+                session.tick(snap)
+        # ... sent now, on its own: the browser applies a window that touches only the
+        # GUI at once, but one that also moves 3-D nodes waits for its next rendered
+        # frame, slow where WebGL is software (the STS contact cue took 350 ms to show
+        # in headless Chromium with the 3-D update in its window, 175 ms without)
+        self.server.flush()
+        with self.server.atomic():
             if self.arm is not None:
                 door, angle = _door(snap)
                 self.arm.update(snap.q, door, angle)
@@ -204,7 +216,6 @@ class UiApp:
             for session in sessions:
                 if session.hand is not None:
                     session.hand.tick(snap)
-                session.tick(snap)
         self.tick_ms = 1000.0 * (time.perf_counter() - t0)
         self._times.append(self.tick_ms)
         self.ticks += 1
