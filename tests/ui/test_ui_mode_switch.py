@@ -1,7 +1,7 @@
 """The Mode switch a person can hit: a replay on the twin at 0.25x after a count-in, the
-contact cue in the Live STS view, the M key pressed when the cue shows, and the label
-lands within 2 steps of the twin's true first contact. The press-to-label latency is
-printed (run with -s to see it)."""
+contact cue in the Live STS view, the M key pressed a person's reaction time after the
+cue shows, and the label lands within 2 steps of the twin's true first contact. The
+press-to-label latency is printed (run with -s to see it)."""
 
 from __future__ import annotations
 
@@ -27,6 +27,26 @@ from backend.workflows.service import copied_switch
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
+#: ms from seeing the cue to pressing the key: a person's simple visual reaction time
+#: (about 200-250 ms); the test's operator waits this long after the cue shows
+REACTION_MS = 250
+#: JS: the wall time (ms) at which the Live STS view's "● CONTACT" cue is visible, else false
+_CUE_SHOWN = """() => {
+    for (const el of document.querySelectorAll("span")) {
+        if (/●\\s*CONTACT/.test(el.textContent) && el.offsetParent !== null) return Date.now();
+    }
+    return false;
+}"""
+
+
+def watch_for_cue(page, timeout_s: float = 120.0) -> float:
+    """Wall time (ms, the page's clock, this machine's) at which the contact cue showed,
+    looked for every 20 ms as an operator watching the view would. (A locator's wait_for
+    backs off to a look every 500 ms, more than a step at 0.25x: that was the test's own
+    lag, not the studio's.)"""
+    return page.wait_for_function(_CUE_SHOWN, polling=20, timeout=timeout_s * 1e3).json_value()
+
+
 def correct_in_review(page, replay_id: int, switched: int, target: int, who: str) -> None:
     """In Review: open the replay, scrub to ``target`` and set the mode switch there."""
     tab(page, "Review")
@@ -44,13 +64,6 @@ def correct_in_review(page, replay_id: int, switched: int, target: int, who: str
     wait_text(page, f"corrected to step {target} by {who}", timeout=30)
 
 
-@pytest.mark.xfail(
-    reason="issue 17 open: the STS contact cue reaches a software-rendered browser late on a "
-    "loaded 2-core machine, so a press on the cue lands 3 steps after the true first contact "
-    "(7 vs 4); on a quiet one it lands within 2 (6 vs 4; key press to studio 70-110 ms); "
-    "the must-show asks for 2",
-    strict=False,
-)
 def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_page, ui_studio):
     studio, service = ui_studio
     rig, store = studio.rig, studio.store
@@ -71,9 +84,8 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
         wait_text(page, "count-in", timeout=30)
         page.mouse.click(600, 650)  # focus the 3-D view (the floor), not a text field
         # the operator watches the STS view and presses M when it shows contact
-        page.get_by_text(re.compile(r"●\s*CONTACT")).filter(visible=True).first.wait_for(
-            timeout=120_000
-        )
+        seen = watch_for_cue(page) / 1e3
+        page.wait_for_timeout(REACTION_MS)
         pressed = time.time()
         page.keyboard.press("m")
         wait_text(page, "Press landed at step", timeout=30)
@@ -94,7 +106,8 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     panel = session.panels["replay"]
     arrived, landed = panel.press_wall
     print(
-        f"\npress-to-label: key press -> studio {1e3 * (arrived - pressed):.0f} ms, "
+        f"\ncue shown in the page -> key press {1e3 * (pressed - seen):.0f} ms (reaction), "
+        f"key press -> studio {1e3 * (arrived - pressed):.0f} ms, "
         f"studio -> labelled step {panel.latency_ms:.0f} ms, total {1e3 * (landed - pressed):.0f} ms; "
         f"switch at step {switched}, true first contact at step {touched[0]}"
     )
