@@ -30,7 +30,10 @@ class CalibrationRefused(ValueError):
 class AxisFit:
     """One axis: F~ = slope * e (+ slope2 * (e - knee) beyond the knee) + offset.
 
-    e_min/e_max bound the calibrated range (offsets are clipped to it)."""
+    e_min/e_max bound the calibrated range (offsets are clipped to it). n_saturated:
+    samples beyond e_max where the reading had stopped rising (the gel bottoming out;
+    see :func:`fit_piecewise`), read as flat at e_max; e_data_max is then the largest
+    error sampled."""
 
     axis: str
     kind: Literal["linear", "piecewise"]
@@ -44,9 +47,13 @@ class AxisFit:
     f_min: float = 0.0
     f_max: float = 0.0
     n: int = 0
+    n_saturated: int = 0
+    e_data_max: float | None = None
 
     def predict(self, e: np.ndarray | float) -> np.ndarray:
         e = np.asarray(e, float)
+        if self.n_saturated:  # the reading stays where it saturated
+            e = np.minimum(e, self.e_max)
         out = self.slope * e + self.offset
         if self.kind == "piecewise" and self.knee is not None and self.slope2 is not None:
             beyond = e > self.knee
@@ -150,12 +157,65 @@ def _require_slope(axis: str, slope: float, e: np.ndarray, f: np.ndarray) -> Non
         )
 
 
+#: A saturated tail (:func:`fit_piecewise`): at least this many samples, spanning at
+#: least this much error (m), whose own slope is at most this fraction of the fit's last
+#: slope, and leaving at least this share of the samples to the fit.
+SATURATION_TAIL = (3, 0.002, 0.25, 0.6)
+
+
 def fit_piecewise(
     axis: str, e: np.ndarray, f: np.ndarray, knees: Sequence[float] | None = None
 ) -> AxisFit:
     """Two continuous segments, the first through the origin; the knee is chosen from
-    ``knees`` (default 2..9 mm) by least squares. Both slopes must be positive."""
+    ``knees`` (default 2..9 mm) by least squares. Both slopes must be positive.
+
+    A press deep enough to bottom the gel out reads flat beyond some error: a reading
+    that no longer follows the error cannot be force-matched, and two segments bent to
+    fit it misread the range where it does. So when the deepest samples form a flat tail
+    (:data:`SATURATION_TAIL`) and cutting it there leaves a smaller error over all the
+    samples (the tail read as flat at the cut), the calibrated range ends at the cut:
+    ``e_max`` is the cut, offsets are clipped to it, ``n_saturated`` counts the tail and
+    R^2 is over every sample, the tail included."""
     e, f = np.asarray(e, float), np.asarray(f, float)
+    _check(axis, e, f)
+    fit = _two_segments(axis, e, f, knees)
+    if fit.kind != "piecewise":
+        return fit
+    min_tail, min_span, flat, keep = SATURATION_TAIL
+    best, best_sse = fit, float(np.sum((fit.predict(e) - f) ** 2))
+    cuts = np.sort(e)
+    for i in range(max(MIN_POINTS, int(np.ceil(keep * e.size))), e.size - min_tail + 1):
+        cut = float(cuts[i - 1])
+        head, tail = e <= cut, e > cut
+        if tail.sum() < min_tail or float(e[tail].max()) - cut < min_span:
+            continue
+        try:
+            trial = _two_segments(axis, e[head], f[head], knees)
+        except CalibrationRefused:
+            continue
+        last = trial.slope2 if trial.slope2 is not None else trial.slope
+        if np.polyfit(e[tail], f[tail], 1)[0] > flat * last:
+            continue
+        trial = AxisFit(
+            **{
+                **asdict(trial),
+                "n_saturated": int(tail.sum()),
+                "e_data_max": float(e.max()),
+                "f_min": float(f.min()),
+                "f_max": float(f.max()),
+                "n": int(e.size),
+            }
+        )
+        sse = float(np.sum((trial.predict(e) - f) ** 2))
+        if sse < best_sse:
+            best, best_sse = trial, sse
+    return AxisFit(**{**asdict(best), "r2": _r2(f, best.predict(e))})
+
+
+def _two_segments(
+    axis: str, e: np.ndarray, f: np.ndarray, knees: Sequence[float] | None
+) -> AxisFit:
+    """:func:`fit_piecewise` without the saturation search."""
     _check(axis, e, f)
     grid = np.asarray(knees if knees is not None else np.linspace(0.002, 0.009, 29))
     best = None
@@ -191,10 +251,11 @@ def fit_piecewise(
         f_max=float(f.max()),
         n=int(e.size),
     )
-    # the first segment may be near flat: a spacing-based depth is blind to a contact
-    # patch narrower than the dot pitch, so a coarse grid reads ~0 for the first mm of a
-    # press (a dead zone the two segments represent); what must not be flat is the
-    # segment beyond the knee, where the reading follows the press
+    # the first segment may be near flat: the processor's dead-band (DESIGN.md section 5,
+    # step 3) reads F~ as 0 until the dots have moved 10 px in all, and a straight press
+    # moves them little, so with small image-space motion (the real-matched optics) the
+    # first 3-4 mm of a press read 0 (a dead zone the two segments represent); what must
+    # not be flat is the segment beyond the knee, where the reading follows the press
     _require_slope(axis, s2 if np.ptp(e) > 0 else s1, e, f)
     return AxisFit(**{**asdict(fit), "r2": _r2(f, fit.predict(e))})
 

@@ -84,6 +84,8 @@ class CalibrationRun:
                 "e_range": [f.e_min, f.e_max],
                 "f_range": [f.f_min, f.f_max],
                 "n": f.n,
+                # samples beyond e_range where the reading had saturated (fit_piecewise)
+                "saturated": f.n_saturated,
             }
             for axis, f in self.calibration.fits.items()
         }

@@ -146,6 +146,9 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         "r2": {k: float(fits[a].r2) for k, a in names.items()},
         "normal_knee_m": fits["z"].knee,
         "samples": {k: int(fits[a].n) for k, a in names.items()},
+        # normal samples beyond the calibrated range, where the reading had saturated
+        "normal_saturated": int(fits["z"].n_saturated),
+        "normal_data_max_m": fits["z"].e_data_max,
         "ranges": {
             "normal_e_m": [fits["z"].e_min, fits["z"].e_max],
             "shear_x_e_m": [fits["x"].e_min, fits["x"].e_max],
@@ -192,6 +195,12 @@ def _table(result: dict) -> str:
         ("torque", ""),
     ):
         lines.append(f"{'r2.' + k:<16}{result['r2'][k]:>10.4f}  {target}")
+    if result.get("normal_saturated"):
+        lines.append(
+            f"{'normal_cut':<16}{result['normal_saturated']:>10}  normal samples read flat "
+            f"beyond {1e3 * result['ranges']['normal_e_m'][1]:.1f} mm (pressed to "
+            f"{1e3 * result['normal_data_max_m']:.1f} mm): the calibrated range ends there"
+        )
     lines.append(
         f"{'saturated':<16}{result['saturated_frames']:>10}  frames where the gel model hit a bound"
     )

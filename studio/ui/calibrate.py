@@ -135,11 +135,13 @@ class CalibratePanel:
         rows = ["| axis | fit | slope | R² | samples |", "|---|---|---|---|---|"]
         for axis, fit in report.items():
             slope = fit.get("slope")
-            rows.append(
-                f"| {axis} | {fit.get('kind')} | {slope:.4g} | {fit.get('r2')} | {fit.get('n')} |"
-                if isinstance(slope, int | float)
-                else f"| {axis} | {fit.get('kind')} | - | {fit.get('r2')} | {fit.get('n')} |"
-            )
+            slope_s = f"{slope:.4g}" if isinstance(slope, int | float) else "-"
+            samples = f"{fit.get('n')}"
+            if fit.get("saturated"):  # the deepest presses read flat: the range ends there
+                samples += (
+                    f" ({fit['saturated']} saturated beyond {1e3 * fit['e_range'][1]:.1f} mm)"
+                )
+            rows.append(f"| {axis} | {fit.get('kind')} | {slope_s} | {fit.get('r2')} | {samples} |")
         self.report.content = "\n".join(rows)
         self.message.content = "Done: look at the fits, then accept or reject."
         self.accept.disabled = self.reject.disabled = False

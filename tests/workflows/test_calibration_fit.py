@@ -50,7 +50,7 @@ def test_piecewise_fit_finds_the_knee():
 
 
 def test_a_reading_blind_to_the_first_millimetres_is_fitted_not_refused():
-    # the real-matched optics' coarse dot grid reads ~0 until the patch spans a pitch
+    # the processor's dead-band reads a straight press with little dot motion as 0
     e = np.linspace(0, 0.016, 26)
     f = np.where(e < 0.004, 0.0, 2.5 * (e - 0.004))
     fit = fit_piecewise("z", e, f)
@@ -62,6 +62,28 @@ def test_a_reading_blind_to_the_first_millimetres_is_fitted_not_refused():
         fit_piecewise("z", e, 0.5 + 1e-3 * e)
     with pytest.raises(CalibrationRefused, match="flat"):  # rises, then saturates
         fit_piecewise("z", e, np.minimum(e, 0.004) * 5.0 + 1e-4 * e)
+
+
+def test_a_press_that_bottoms_the_gel_out_ends_the_calibrated_range_where_it_saturates():
+    # two segments up to 16 mm, then the reading stays put: the gel bottomed out
+    rng = np.random.default_rng(3)
+    e = np.linspace(0.0005, 0.024, 48)
+    rising = np.where(e < 0.005, 4.0 * e, 0.02 + 2.0 * (e - 0.005))
+    f = np.minimum(rising, 0.02 + 2.0 * 0.011) + 2e-4 * rng.standard_normal(e.size)
+    fit = fit_piecewise("z", e, f)
+    beyond = int(np.sum(e > 0.016))
+    assert abs(fit.n_saturated - beyond) <= 1 and fit.e_data_max == pytest.approx(e.max())
+    assert 0.015 <= fit.e_max <= 0.017  # the calibrated range ends where it saturated
+    assert abs(fit.knee - 0.005) < 0.001 and abs(fit.slope2 - 2.0) < 0.15
+    assert fit.r2 > 0.99  # over every sample, the flat tail included
+    two = fit_piecewise("z", e[e <= 0.016], f[e <= 0.016])
+    assert two.n_saturated == 0 and two.e_data_max is None  # nothing to cut
+    # a reading beyond the saturation inverts to the end of the range, not past it
+    assert float(fit.invert(f.max())) == pytest.approx(fit.e_max)
+    np.testing.assert_allclose(fit.predict([0.02, 0.024]), fit.predict(fit.e_max))
+    # a stored calibration without the new fields still reads
+    old = {k: v for k, v in fit.__dict__.items() if k not in ("n_saturated", "e_data_max")}
+    assert AxisFit(**old).n_saturated == 0
 
 
 def test_too_few_points_are_refused():
