@@ -213,11 +213,23 @@ class StsSimConfig:
         twin's tasks: markers move a third as far (p95 0.35-0.68 pitch in 3 of 4
         tasks) and tracking improves (tracked share 0.74-0.87 -> 0.94-0.98).
 
-        Why it is not the default: force sensing gets worse. The calibration's R^2 of
-        F~z falls from 0.987 to 0.953, and the force-matched F~z error on the close
-        tasks rises from about 0.2 to 0.269 (GlassKnobClose), failing the replay
-        workflow's < 0.2 bound. Until the force mapping is refitted for these optics,
-        the default keeps today's.
+        Why it is not the default: force sensing gets worse, and the largest marker
+        motion is still over the real sensor's. Measured with the 7 Nm/rad hinge and
+        the saturation-aware normal fit: ``experiment replay-fm --demos 20`` keeps
+        force-matched success at 100 % and plain at 0 % in every task, but the
+        force-matched F~z error rises to 0.10-0.22 (default 0.06-0.13), over the 0.2
+        bound in GlassKnobClose (0.215; the true force's error is 0.077: the reading,
+        not the replay, is off); the calibration's normal R^2 is 0.972 (default 0.987).
+        The two presses of one calibration read up to 40 % apart at the same force:
+        the spacing-based depth reads 0.4-1.15 of the dots' true mean indentation, by
+        an amount that changes from press to press (that true mean itself fits the
+        error with R^2 0.999). And the largest marker motion in contact is 0.9-1.5 pitches where
+        real footage shows at most 0.7: the scripted demonstrator's peak forces are
+        1.5-2x its median (a 17-20 N impact on FlatHandleClose, pulls of 12-15 N while
+        a door stalls), so the largest motion is 2-3x the typical frame's 95th
+        percentile against 1.3-1.7x in the real clips. A stiffer gel for both normal and
+        shear does not close it (0.82-1.44 pitches at 60 kPa shear modulus, with the
+        normal R^2 at 0.89).
 
         changes: further fields to set on top of the preset (e.g. ``seed``).
         """
