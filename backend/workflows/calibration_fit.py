@@ -53,7 +53,7 @@ class AxisFit:
     def predict(self, e: np.ndarray | float) -> np.ndarray:
         e = np.asarray(e, float)
         if self.n_saturated:  # the reading stays where it saturated
-            e = np.minimum(e, self.e_max)
+            e = np.asarray(np.minimum(e, self.e_max), float)
         out = self.slope * e + self.offset
         if self.kind == "piecewise" and self.knee is not None and self.slope2 is not None:
             beyond = e > self.knee
