@@ -58,6 +58,11 @@ class DemoConfig:
     door_speed: float = 0.16
     lead: float = 0.05
     approach_gap: float = 0.012  # stop this far before the contact point, then press
+    #: 10 Hz steps over which the press ramps from the approach gap to its depth: a
+    #: person presses in over about a second. In 6 steps the arm met the handle at
+    #: 0.56 rad/s joint speed, an 18-20 N impact on FlatHandleClose against its 9.5 N
+    #: median, and the tracker lost marker identities after it
+    press_steps: int = 12
     open_target: float = OPEN_ANGLE + 0.06
     retreat: float = 0.05
     #: the pull of a door that does not follow grows this fast (m/s of hand-spring
@@ -171,13 +176,13 @@ class VirtualHuman:
                 self.phase = "press"
         elif self.phase == "press":
             self.pressed_steps += 1
-            frac = min(1.0, self.pressed_steps / 6)
+            frac = min(1.0, self.pressed_steps / c.press_steps)
             self.target_pos = (
                 point
                 + (-c.approach_gap * (1 - frac) + self.depth * frac) * normal
                 + self.wobble * (1 - frac)
             )
-            if self.pressed_steps >= 8:
+            if self.pressed_steps >= c.press_steps + 2:
                 self.phase = "move"
         elif self.phase == "move":
             direction = 1.0 if spec.goal == "open" else -1.0
