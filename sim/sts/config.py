@@ -214,22 +214,23 @@ class StsSimConfig:
         tasks) and tracking improves (tracked share 0.74-0.87 -> 0.94-0.98).
 
         Why it is not the default: force sensing gets worse, and the largest marker
-        motion is still over the real sensor's. Measured with the 7 Nm/rad hinge and
-        the saturation-aware normal fit: ``experiment replay-fm --demos 20`` keeps
-        force-matched success at 100 % and plain at 0 % in every task, but the
-        force-matched F~z error rises to 0.10-0.22 (default 0.06-0.13), over the 0.2
-        bound in GlassKnobClose (0.215; the true force's error is 0.077: the reading,
-        not the replay, is off); the calibration's normal R^2 is 0.972 (default 0.987).
+        motion is still over the real sensor's. Measured with the 7 Nm/rad hinge, the
+        12-step scripted press and the saturation-aware normal fit: ``experiment
+        replay-fm --demos 20`` keeps force-matched success at 100 % and plain at 0 % in
+        every task, but the force-matched F~z error rises to 0.11-0.31 (default
+        0.06-0.17), over the 0.2 bound in GlassKnobClose (0.314; the true force's error
+        is 0.081: the reading, not the replay, is off); the calibration's normal R^2 is
+        0.972 (default 0.993).
         The two presses of one calibration read up to 40 % apart at the same force:
         the spacing-based depth reads 0.4-1.15 of the dots' true mean indentation, by
         an amount that changes from press to press (that true mean itself fits the
-        error with R^2 0.999). And the largest marker motion in contact is 0.9-1.5 pitches where
-        real footage shows at most 0.7: the scripted demonstrator's peak forces are
-        1.5-2x its median (a 17-20 N impact on FlatHandleClose, pulls of 12-15 N while
-        a door stalls), so the largest motion is 2-3x the typical frame's 95th
-        percentile against 1.3-1.7x in the real clips. A stiffer gel for both normal and
-        shear does not close it (0.82-1.44 pitches at 60 kPa shear modulus, with the
-        normal R^2 at 0.89).
+        error with R^2 0.999). And the largest marker motion in contact is 0.9-1.2
+        pitches where real footage shows at most 0.7: the scripted demonstrator pulls
+        with 12-15 N while a door stalls, 1.5x its median, so the largest motion is
+        about 2x the typical frame's 95th percentile against 1.3-1.7x in the real
+        clips. A stiffer gel for both normal and shear does not close it (0.82-1.44
+        pitches at 60 kPa shear modulus, with the normal R^2 at 0.89; measured with the
+        6-step press).
 
         changes: further fields to set on top of the preset (e.g. ``seed``).
         """
