@@ -177,8 +177,7 @@ def fit_piecewise(
     ``e_max`` is the cut, offsets are clipped to it, ``n_saturated`` counts the tail and
     R^2 is over every sample, the tail included."""
     e, f = np.asarray(e, float), np.asarray(f, float)
-    _check(axis, e, f)
-    fit = _two_segments(axis, e, f, knees)
+    fit = _two_segments(axis, e, f, knees)  # checks the samples
     if fit.kind != "piecewise":
         return fit
     min_tail, min_span, flat, keep = SATURATION_TAIL

@@ -8,9 +8,9 @@ per 0.1 s, at least one per 0.2 s) and updates every view in two ``server.atomic
 blocks, sent one after the other: first the 2-D views (the live panel and each tab's
 panels), then the 3-D scene (the arm and each tab's own hand handle,
 :mod:`studio.ui.hand`); it also renews the lease of tabs that hold control (the deadman
-heartbeat). The time the
-loop spends per tick (ms) is kept in :attr:`UiApp.tick_ms` (last), :meth:`tick_stats`
-(mean / p95 / max over the last 300 ticks) and logged every 30 s.
+heartbeat). The time the loop spends per tick (ms) is kept in :attr:`UiApp.tick_ms`
+(last), :meth:`tick_stats` (mean / p95 / max over the last 300 ticks) and logged every
+30 s.
 """
 
 from __future__ import annotations

@@ -30,16 +30,15 @@ def describe(stats: dict[str, Any]) -> str:
     if not stats["contact_frames"]:
         return head + "; no contact frames, so no displacement statistics."
     p95, top, med = stats["disp_p95_pitch"], stats["disp_max_pitch"], stats["disp_median_pitch"]
-    real = REAL_STS
     return (
         f"{head}, pitch {stats['pitch_px']:.2f} px. In {stats['contact_frames']} contact "
         f"frames: 95th-percentile displacement {stats['disp_p95_px']['median']:.2f} px = "
         f"**{p95['median']:.2f} pitch** (frames' median; up to {p95['max']:.2f}), median "
         f"{med['median']:.2f} pitch, largest {stats['disp_max_px']['max']:.2f} px = "
         f"**{top['max']:.2f} pitch**, unmatched {stats['unmatched']['median']:.0%} "
-        f"(median). Real STS footage: {real['p95_pitch'][0]:.2f}-{real['p95_pitch'][1]:.2f} "
-        f"pitch, largest ~{real['max_pitch'][1]:.1f}, {real['unmatched'][0]:.0%}-"
-        f"{real['unmatched'][1]:.0%} unmatched."
+        f"(median). Real STS footage: {REAL_STS['p95_pitch'][0]:.2f}-"
+        f"{REAL_STS['p95_pitch'][1]:.2f} pitch, largest ~{REAL_STS['max_pitch'][1]:.1f}, "
+        f"{REAL_STS['unmatched'][0]:.0%}-{REAL_STS['unmatched'][1]:.0%} unmatched."
     )
 
 
