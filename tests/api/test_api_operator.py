@@ -52,6 +52,16 @@ def raw_id(s: Served) -> int:
     return run["result"]["episode_id"]
 
 
+def _teaching(step: int):
+    # at least ``step``: at speed 3 a step lasts 33 ms, shorter than one poll, so waiting
+    # for one exact count can miss it and wait out the whole demo
+    def at(run: dict) -> bool:
+        msg = run["message"]
+        return msg.startswith("teaching:") and int(msg.split()[1]) >= step
+
+    return at
+
+
 def _replaying(step: int):
     def at(run: dict) -> bool:
         msg = run["message"]
@@ -150,7 +160,7 @@ def test_teach_over_http_with_the_hand_target_and_finish(s: Served) -> None:
         "/rig/hand-target", json={"pos": target, "quat": state["tool_quat"]}, headers=ALICE
     )
     assert r.status_code == 200, r.text
-    _wait(s, run_id, until=lambda run: run["message"].startswith("teaching: 5 "))
+    _wait(s, run_id, until=_teaching(5))
     r = s.http.post(
         "/rig/program/finish", json={"outcome": "failure", "reason": "wrong way"}, headers=ALICE
     )
