@@ -1,9 +1,10 @@
 """Skip what a camera cannot see before MuJoCo draws it.
 
 In software GL (llvmpipe, what this project's machines render with) an
-``mjr_render`` costs about the geoms it is given, not the pixels: the twin's 36
-primitives take 2.1 ms at 212 x 120 and an empty scene 0.3 ms, whatever the image
-size. Many lie outside a small camera's view (the STS camera looks out of the
+``mjr_render`` costs mostly the geoms it is given and less the pixels: the twin's 36
+primitives took 2.1 ms at 212 x 120 and an empty scene 0.3 ms; the STS camera's 17
+visible ones take 1.3 ms with the read-back, 0.9 ms at half the resolution, and the
+floor plane alone took 0.5 ms until its render grid was coarsened. Many lie outside a small camera's view (the STS camera looks out of the
 fingertip and never sees the arm behind it), and GL clips them only after it has
 shaded their vertices. :func:`update_scene` builds the scene without the model geoms
 whose bounding spheres lie wholly outside the camera's view frustum. Such a geom adds

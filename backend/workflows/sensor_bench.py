@@ -185,8 +185,8 @@ def _table(result: dict) -> str:
     )
     lines.append(
         f"{'scene_render_ms':<16}{result['scene_render_ms']:>10.2f}  one GL render of the "
-        f"sensor camera; {result['scene_renders']} done, {result['scene_reused']} skipped "
-        "(nothing had moved)"
+        f"sensor camera (a blurred faint scene's at its lower resolution); "
+        f"{result['scene_renders']} done, {result['scene_reused']} skipped (nothing had moved)"
     )
     for k, target in (
         ("normal", ">= 0.97"),

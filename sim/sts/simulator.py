@@ -26,7 +26,7 @@ from sim.sts.deformation import Deformation, DeformationModel
 from sim.sts.drawing import FrameDrawer
 from sim.sts.forces import PadSprings, PadWrench, contact_wrench
 from sim.sts.geometry import SensorGeometry
-from sim.sts.scene_view import FAINT_STILL, SceneView
+from sim.sts.scene_view import FAINT_STILL, SceneView, blurred_scale
 
 
 class StsSimulator:
@@ -77,6 +77,9 @@ class StsSimulator:
             maxlen=c.mode_latency_frames + 1
         )
         self._last: dict[str, Any] = {}
+        #: the faint tactile scene as drawn (blurred, full size) and the view's render
+        #: count it was made from: a still scene is not blurred again
+        self._faint: tuple[int, np.ndarray] | None = None
 
     @property
     def dots_rest_px(self) -> np.ndarray:
@@ -121,10 +124,7 @@ class StsSimulator:
         c = self.config
         if shown == "tactile":
             use_scene = self.view is not None and c.tactile_scene_alpha > 0
-            faint = FAINT_STILL  # the scene shows at a few per cent: re-render when it moved
-            scene = self.view.render(data, faint) if use_scene else None  # type: ignore[union-attr]
-            if scene is not None and c.tactile_scene_blur_px > 0:
-                scene = cv2.GaussianBlur(scene, (0, 0), c.tactile_scene_blur_px)
+            scene = self._faint_scene(data) if use_scene else None
             img = self.drawer.tactile(
                 deform.dots_px, deform.dots_radius_px, scene, deform.indentation
             )
@@ -137,6 +137,29 @@ class StsSimulator:
             scene = self.view.render(data)
             img = self.drawer.visual(scene, deform.dots_px, deform.dots_radius_px)
         self._last = {"mode": shown, "requested_mode": mode, "wrench": wrench, "deform": deform}
+        return img
+
+    def _faint_scene(self, data: mujoco.MjData) -> np.ndarray:
+        """The scene as the tactile frame shows it: re-rendered only once it has moved
+        (:data:`FAINT_STILL`: it shows at a few per cent), blurred by
+        ``tactile_scene_blur_px``; a blurred one is rendered and blurred at the lower
+        resolution :func:`blurred_scale` allows and scaled up."""
+        view = self.view
+        assert view is not None
+        c = self.config
+        sigma = c.tactile_scene_blur_px
+        scale = blurred_scale(sigma)
+        raw = view.render(data, FAINT_STILL, scale)
+        if self._faint is not None and self._faint[0] == view.renders:
+            return self._faint[1]  # the same render as last time: the same faint scene
+        img = raw
+        if sigma > 0:
+            img = cv2.GaussianBlur(raw, (0, 0), sigma * raw.shape[1] / c.width)
+        if img.shape[:2] != (c.height, c.width):
+            img = cv2.resize(img, (c.width, c.height), interpolation=cv2.INTER_LINEAR)
+        elif img is raw:
+            img = raw.copy()  # the view's buffer is overwritten by its next render
+        self._faint = (view.renders, img)
         return img
 
     def ground_truth(self) -> dict[str, Any]:
