@@ -152,40 +152,25 @@ MAX_STS_MARKERS = 10_000
 
 
 def sts_reference(field: str, value: Any) -> str | None:
-    """JSON of an STS tracker restart: (M, 3) finite px reference markers and their
-    blob areas (> 0), or (M, 2) positions alone (M may be 0: the tracker waited for a
-    reference frame), or None (no restart)."""
+    """JSON of an STS tracker restart: (M, 2) finite px reference markers (M may be 0:
+    the tracker waited for a reference frame), or None (no restart)."""
     if value is None:
         return None
     try:
-        rows = [[float(c) for c in row] for row in value]
+        rows = [[float(x), float(y)] for x, y in value]
     except (TypeError, ValueError):
-        raise InvalidValue(field, "expected (M, 3) px marker positions and areas") from None
-    cols = {len(r) for r in rows}
-    if len(cols) > 1 or not cols <= {2, 3}:
-        raise InvalidValue(field, "expected (M, 3) px marker positions and areas, or (M, 2)")
+        raise InvalidValue(field, "expected (M, 2) px marker positions") from None
     if len(rows) > MAX_STS_MARKERS:
         raise InvalidValue(field, f"{len(rows)} markers; at most {MAX_STS_MARKERS}")
     if not all(math.isfinite(c) for r in rows for c in r):
-        raise InvalidValue(field, "marker positions and areas must be finite")
-    if cols == {3}:
-        areas = [r[2] for r in rows]
-        if min(areas) <= 0:
-            raise InvalidValue(field, "marker areas must be positive")
-        return to_json(field, {"markers": [r[:2] for r in rows], "areas": areas})
+        raise InvalidValue(field, "marker positions must be finite")
     return to_json(field, {"markers": rows})
 
 
 def read_sts_reference(text: str | None) -> Any:
-    """The array :func:`sts_reference` stored: (M, 3) positions and areas, (M, 2) for a
-    reference stored without areas; or None."""
+    """The (M, 2) float64 array :func:`sts_reference` stored, or None."""
     if text is None:
         return None
     import numpy as np
 
-    data = json.loads(text)
-    markers = np.asarray(data["markers"], dtype=np.float64).reshape(-1, 2)
-    if "areas" in data:
-        areas = np.asarray(data["areas"], dtype=np.float64).reshape(-1, 1)
-        return np.hstack((markers, areas))
-    return markers
+    return np.asarray(json.loads(text)["markers"], dtype=np.float64).reshape(-1, 2)

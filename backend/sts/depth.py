@@ -89,74 +89,13 @@ class SpacingDepth:
         per_det = np.full(len(pts), self.depth_min)
         ok = (d > 0) & (d0 > 0)
         per_det[ok] = np.maximum(1.0 - d0[ok] / d[ok], self.depth_min)
-        return at_reference(self.reference, tree, per_det, self.sample_radius, out)
-
-
-def at_reference(
-    reference: np.ndarray,
-    tree: cKDTree,
-    per_detection: np.ndarray,
-    radius: float,
-    out: np.ndarray,
-) -> np.ndarray:
-    """Sample per-detection values onto the reference grid: each (M, 2) reference
-    marker takes the median of the values of the detections (``tree``) within
-    ``radius`` of its rest position; ``out`` (M,) keeps its entry where there are none
-    and is returned."""
-    m = len(reference)
-    k = min(4, tree.n)  # 0.8 pitch around a point holds at most 4 dots of a grid
-    dist, idx = tree.query(reference, k=k, distance_upper_bound=radius)
-    dist, idx = dist.reshape(m, k), idx.reshape(m, k)
-    near = np.sort(np.where(np.isfinite(dist), np.append(per_detection, 0.0)[idx], np.inf), axis=1)
-    count = np.isfinite(dist).sum(axis=1)
-    seen = np.flatnonzero(count)
-    lo = near[seen, (count[seen] - 1) // 2]
-    hi = near[seen, count[seen] // 2]
-    out[seen] = 0.5 * (lo + hi)  # the median of the finite entries (inf sorts last)
-    return out
-
-
-class AreaDepth:
-    """Depth at each reference marker from the size of the detected dots.
-
-    The pinhole magnification that spreads the dots of a pressed patch apart
-    (:class:`SpacingDepth`) enlarges each dot too: a dot's area grows by the square of
-    ``Z0 / (Z0 - dz)``, so ideally ``dz / Z0 = 1 - sqrt(A0 / A)``, as the spacing
-    reads it. A dot's size is its own, so a steep indentation away from the image
-    centre, which lengthens some links between dots and shortens others, does not
-    move it. The thresholded blob is not the printed dot, though: a rim of blur lowers
-    the ratio (synthetic discs 1.25x larger read 0.13, not 0.2) and a contact's
-    brightening raises it (the twin's presses read 2-3.4x the spacing depth), so its
-    scale is the calibration's to fit, like the spacing's.
-
-    reference: (M, 2) px rest marker positions, areas (M,) px their blobs' areas.
-    """
-
-    def __init__(self, reference: np.ndarray, areas: np.ndarray, sample_radius: float):
-        self.reference = np.array(reference, dtype=np.float64).reshape(-1, 2)
-        self.areas = np.array(areas, dtype=np.float64).reshape(-1)
-        if len(self.areas) != len(self.reference):
-            raise ValueError(f"{len(self.areas)} reference areas for {len(self.reference)} markers")
-        self.m = len(self.reference)
-        self.sample_radius = float(sample_radius)
-        self._tree = cKDTree(self.reference) if self.m else None
-
-    def depth(
-        self, detections: np.ndarray, areas: np.ndarray, tree: cKDTree | None = None
-    ) -> np.ndarray:
-        """(M,) dimensionless ``max(1 - sqrt(A0 / A), 0)`` at each reference marker from
-        this frame's (K, 2) px detections and (K,) px blob ``areas`` (A0: the area of
-        the reference marker nearest each detection), sampled as the spacing depth is;
-        0 where no detection is near."""
-        out = np.zeros(self.m)
-        pts = np.asarray(detections, dtype=np.float64).reshape(-1, 2)
-        a = np.asarray(areas, dtype=np.float64).reshape(-1)
-        if len(pts) < 1 or self._tree is None:
-            return out
-        tree = tree if tree is not None else cKDTree(pts)
-        _, near_ref = self._tree.query(pts)
-        a0 = self.areas[near_ref]
-        per_det = np.zeros(len(pts))
-        ok = (a > 0) & (a0 > 0)
-        per_det[ok] = np.maximum(1.0 - np.sqrt(a0[ok] / a[ok]), 0.0)
-        return at_reference(self.reference, tree, per_det, self.sample_radius, out)
+        k = min(4, len(pts))  # 0.8 pitch around a point holds at most 4 dots of a grid
+        dist, idx = tree.query(self.reference, k=k, distance_upper_bound=self.sample_radius)
+        dist, idx = dist.reshape(self.m, k), idx.reshape(self.m, k)
+        near = np.sort(np.where(np.isfinite(dist), np.append(per_det, 0.0)[idx], np.inf), axis=1)
+        count = np.isfinite(dist).sum(axis=1)
+        seen = np.flatnonzero(count)
+        lo = near[seen, (count[seen] - 1) // 2]
+        hi = near[seen, count[seen] // 2]
+        out[seen] = 0.5 * (lo + hi)  # the median of the finite entries (inf sorts last)
+        return out

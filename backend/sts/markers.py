@@ -83,13 +83,7 @@ class MarkerDetector:
 
     def detect_rectified(self, rectified: np.ndarray) -> np.ndarray:
         """(K, 2) float64 marker centroids of an already prepared frame."""
-        return self.detect_blobs(rectified)[0]
-
-    def detect_blobs(self, rectified: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(K, 2) float64 marker centroids of an already prepared frame and (K,) their
-        blobs' areas in px (each half of a split pair has its half's pixels)."""
         cfg = self.config
-        none = (np.zeros((0, 2)), np.zeros(0))
         green = np.ascontiguousarray(rectified[:, :, 1])
         mask = cv2.adaptiveThreshold(
             green, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY,
@@ -98,12 +92,12 @@ class MarkerDetector:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n <= 1:
-            return none
+            return np.zeros((0, 2))
         area = stats[:, cv2.CC_STAT_AREA]
         keep = (area >= cfg.min_area_px) & (area <= cfg.max_area_px)
         keep[0] = False  # background
         if not keep.any():
-            return none
+            return np.zeros((0, 2))
         # Green-weighted centroids over the kept components' pixels only.
         flat = labels.ravel()
         pix = np.flatnonzero(keep[flat])
@@ -114,7 +108,7 @@ class MarkerDetector:
         cy = np.bincount(lab, weights=weight * self._ys[pix], minlength=n)
         idx = np.flatnonzero(keep & (total > 0))
         pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
-        pts, areas = self._split_pairs(pts, idx, area, lab, pix, weight)
+        pts = self._split_pairs(pts, idx, area, lab, pix, weight)
         b = cfg.border_px
         inside = (
             (pts[:, 0] >= b)
@@ -122,7 +116,7 @@ class MarkerDetector:
             & (pts[:, 1] >= b)
             & (pts[:, 1] <= cfg.image_height - 1 - b)
         )
-        return pts[inside], areas[inside]
+        return pts[inside]
 
     def _split_pairs(
         self,
@@ -132,7 +126,7 @@ class MarkerDetector:
         lab: np.ndarray,
         pix: np.ndarray,
         weight: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> np.ndarray:
         """Two centroids for each blob that is two dots run together (where the
         membrane is squeezed around a press, neighbouring dots touch and threshold
         as one): more than ``PAIR_AREA`` times the median blob's area and elongated,
@@ -142,12 +136,11 @@ class MarkerDetector:
 
         pts (K, 2) centroids of the kept components ``idx``; ``area`` per label;
         ``lab``, ``pix``, ``weight``: label, flat index and green weight of each kept
-        pixel. Returns the centroids and their blobs' areas (px; a half's pixels for
-        each half of a split blob)."""
+        pixel."""
         a = area[idx].astype(np.float64)
         cand = np.flatnonzero(a > PAIR_AREA * np.median(a))
         if len(cand) == 0:
-            return pts, a
+            return pts
         # per-label slot of the candidates; -1 for every other label
         slot = np.full(int(area.shape[0]), -1, dtype=np.intp)
         slot[idx[cand]] = np.arange(len(cand))
@@ -165,13 +158,12 @@ class MarkerDetector:
         disc = np.sqrt(np.maximum(half_tr**2 - (cxx * cyy - cxy**2), 0.0))
         pair = half_tr + disc > PAIR_ELONGATION * np.maximum(half_tr - disc, 1e-9)
         if not pair.any():
-            return pts, a
+            return pts
         ang = 0.5 * np.arctan2(2 * cxy, cxx - cyy)  # major axis of each candidate
         keep = pair[s]
         s, w, dx, dy = s[keep], w[keep], dx[keep], dy[keep]
         half = 2 * s + ((dx * np.cos(ang[s]) + dy * np.sin(ang[s])) > 0)
         wt = np.bincount(half, weights=w, minlength=2 * c)
-        npix = np.bincount(half, minlength=2 * c).astype(np.float64)
         hx = np.bincount(half, weights=w * dx, minlength=2 * c)
         hy = np.bincount(half, weights=w * dy, minlength=2 * c)
         halves = np.flatnonzero(wt > 0)
@@ -179,7 +171,7 @@ class MarkerDetector:
         split = origin + np.column_stack((hx[halves], hy[halves])) / wt[halves, None]
         single = np.ones(len(pts), dtype=bool)
         single[cand[pair]] = False
-        return np.concatenate((pts[single], split)), np.concatenate((a[single], npix[halves]))
+        return np.concatenate((pts[single], split))
 
 
 def dot_contrast(rectified: np.ndarray, markers: np.ndarray, block: int) -> float:

@@ -17,18 +17,6 @@ looks like an untouched tactile frame (enough markers, at least
 ``rereference_fraction`` of the previous reference's, on a regular grid, with
 LED-lit contrast) becomes the new reference; frames before it (e.g. one still visual because the
 LED link is a frame late) give a zero reading with ``has_reference=False``.
-
-F~z, the normal reading, is the geometric mean of two depth estimates of the same
-pinhole magnification (:mod:`backend.sts.depth`): the dots' spacing (DESIGN.md section
-5, step 7) and their size against the reference's (:data:`FZ_ESTIMATE`
-``"spacing+area"``). DESIGN.md reads the spacing alone; measured on the twin, the
-spacing read the same pressing force up to 1.7x apart when the contact sat 7 mm
-higher on the membrane (a force-matched replay's lateral offset), and the dots' size
-about as far the other way. Their geometric mean halved the F~z error of force-matched
-replays (GlassKnobClose, 8 demos: 0.29 -> 0.10 with the real-matched optics, 0.18 ->
-0.10 with the default; the true force's error is 0.08-0.09) at the same calibration
-R^2. A reference known by its positions alone (stored before the areas were) reads
-the spacing alone (``"spacing"``), as before.
 """
 
 from __future__ import annotations
@@ -41,7 +29,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from backend.sts.config import StsConfig
-from backend.sts.depth import AreaDepth, SpacingDepth
+from backend.sts.depth import SpacingDepth
 from backend.sts.errors import TooFewMarkersError
 from backend.sts.markers import MarkerDetector, dot_contrast, grid_regularity
 from backend.sts.statistics import FrameDeformation, frame_deformation, reference_pitch
@@ -50,11 +38,6 @@ from backend.sts.wrench import ContactFlag, compute_wrench
 
 log = logging.getLogger(__name__)
 
-#: what F~z is read from with a full reference (positions and blob areas)
-FZ_ESTIMATE = "spacing+area"
-#: ... and with a reference known by its marker positions only
-FZ_SPACING = "spacing"
-
 
 @dataclass(frozen=True)
 class StsReading:
@@ -62,17 +45,11 @@ class StsReading:
 
     markers: (K, 2) px detections in this frame.
     reference: (M, 2) px reference markers (empty until a reference is set).
-    areas: (K,) px blob areas of the detections.
     tracked: (M, 2) px filtered positions, ``reference + displacement``.
     displacement: (M, 2) px filtered displacement of each reference marker.
-    depth: (M,) dimensionless per-marker depth from the spacing, ``1 - d0 / d``
-        (>= depth_min).
-    depth_area: (M,) the same from the dots' size, ``1 - sqrt(A0 / A)`` (>= 0; zeros
-        when the reference has no areas).
+    depth: (M,) dimensionless per-marker depth ``1 - d0 / d`` (>= depth_min).
     matched: (M,) bool, reference markers the tracker matched in this frame.
-    wrench: (4,) unscaled F~ = (Fx px, Fy px, Fz depth, tau_z px); Fz is
-        ``sqrt(mean(depth) * mean(depth_area))``, or ``mean(depth)`` with a
-        positions-only reference (:data:`FZ_ESTIMATE`).
+    wrench: (4,) unscaled F~ = (Fx px, Fy px, Fz depth, tau_z px).
     contact: contact flag (hysteresis on the mean displacement).
     contact_centre: (2,) px, depth-weighted contact centre.
     has_reference: False while waiting for a reference frame.
@@ -97,8 +74,6 @@ class StsReading:
     deadband_reset: bool
     processing_ms: float
     pitch_px: float = 0.0
-    areas: np.ndarray | None = None
-    depth_area: np.ndarray | None = None
 
     @property
     def n_markers(self) -> int:
@@ -133,9 +108,7 @@ class StsProcessor:
 
     config: sensor settings (defaults: the simulated 212 x 120 sensor).
     reference: optional stored reference, a no-contact frame (H, W, 3) uint8
-        or its (M, 3) px markers and blob areas (:attr:`reference_markers`; (M, 2)
-        positions alone read F~z from the spacing only); without one the first good
-        frame is used.
+        or its (M, 2) px markers; without one the first good frame is used.
     """
 
     def __init__(self, config: StsConfig | None = None, reference: np.ndarray | None = None):
@@ -146,7 +119,6 @@ class StsProcessor:
         )
         self._tracker: MarkerTracker | None = None
         self._depth: SpacingDepth | None = None
-        self._area_depth: AreaDepth | None = None
         self._last_reference_count = 0
         self._pitch = 0.0
         #: how often the tracking restarted (:meth:`reset`): a recorder compares counts to
@@ -156,22 +128,8 @@ class StsProcessor:
 
     @property
     def reference_markers(self) -> np.ndarray | None:
-        """The reference to store and reuse: (M, 3) px marker positions and blob areas
-        ((M, 2) positions when it was given without areas), or None."""
-        if self._tracker is None:
-            return None
-        ref = self._tracker.reference.copy()
-        if self._area_depth is None:
-            return ref
-        return np.column_stack((ref, self._area_depth.areas))
-
-    @property
-    def fz_estimate(self) -> str | None:
-        """What F~z is read from (:data:`FZ_ESTIMATE` or :data:`FZ_SPACING`), None
-        without a reference."""
-        if self._tracker is None:
-            return None
-        return FZ_SPACING if self._area_depth is None else FZ_ESTIMATE
+        """(M, 2) px reference markers (store these to reuse the reference), or None."""
+        return None if self._tracker is None else self._tracker.reference.copy()
 
     @property
     def waiting_for_reference(self) -> bool:
@@ -181,18 +139,16 @@ class StsProcessor:
         """Forget tracking state (e.g. on a visual -> tactile switch).
 
         reference: None (the next good tactile frame becomes the reference), a
-        no-contact frame (H, W, 3) uint8, or stored markers: (M, 3) px positions and
-        blob areas, or (M, 2) positions alone.
+        no-contact frame (H, W, 3) uint8, or stored (M, 2) px markers.
         """
         self.restarts += 1
         self._tracker = None
         self._depth = None
-        self._area_depth = None
         self._contact.reset()
         if reference is None:
             return
         reference = np.asarray(reference)
-        if reference.ndim == 2 and reference.shape[1] in (2, 3):
+        if reference.ndim == 2 and reference.shape[1] == 2:
             self.set_reference_markers(reference)
         else:
             self.set_reference(reference)
@@ -250,29 +206,19 @@ class StsProcessor:
         faint) or FrameFormatError (wrong frame).
         """
         rectified = self.detector.prepare(image)
-        markers, areas = self.detector.detect_blobs(rectified)
+        markers = self.detector.detect_rectified(rectified)
         self.check_reference(markers)
         self.check_contrast(rectified, markers)
-        self.set_reference_markers(np.column_stack((markers, areas)))
+        self.set_reference_markers(markers)
         return markers
 
     def set_reference_markers(self, markers: np.ndarray, *, automatic: bool = False) -> None:
-        """Use stored reference markers: (M, 3) px positions and blob areas, or (M, 2)
-        positions alone (F~z then reads the spacing only)."""
-        markers = np.array(markers, dtype=np.float64)
-        cols = markers.shape[1] if markers.ndim == 2 and markers.shape[1] in (2, 3) else 2
-        markers = markers.reshape(-1, cols)
-        areas = markers[:, 2] if cols == 3 else None
-        markers = markers[:, :2]
+        """Use stored (M, 2) px reference markers."""
+        markers = np.array(markers, dtype=np.float64).reshape(-1, 2)
         self.check_reference(markers, automatic=automatic)
         self._last_reference_count = len(markers)
         self._tracker = MarkerTracker(markers, self.config)
         self._depth = SpacingDepth(markers, self.config.depth_min)
-        self._area_depth = (
-            AreaDepth(markers, areas, self._depth.sample_radius)
-            if areas is not None and np.all(np.isfinite(areas)) and np.all(areas > 0)
-            else None
-        )
         self._pitch = reference_pitch(markers)
         self._contact.reset()
         log.debug("STS reference set: %d markers", len(markers))
@@ -281,32 +227,28 @@ class StsProcessor:
         """Process one frame (H, W, 3) uint8; raises FrameFormatError for a wrong frame."""
         t0 = time.perf_counter()
         rectified = self.detector.prepare(image)
-        markers, areas = self.detector.detect_blobs(rectified)
+        markers = self.detector.detect_rectified(rectified)
         new_reference = False
         if self._tracker is None:
             try:
                 self.check_reference(markers, automatic=True)
                 self.check_contrast(rectified, markers)
-                self.set_reference_markers(np.column_stack((markers, areas)), automatic=True)
+                self.set_reference_markers(markers, automatic=True)
                 new_reference = True
             except TooFewMarkersError as exc:
                 log.debug("frame not usable as reference: %s", exc)
-                return self._empty(markers, areas, t0)
+                return self._empty(markers, t0)
         assert self._tracker is not None and self._depth is not None
         tree = cKDTree(markers) if len(markers) else None  # one tree for tracking and depth
         step = self._tracker.step(markers, tree)
         ref = self._tracker.reference
         tracked = ref + step.displacement
-        depth_area = np.zeros(len(ref))
         if step.deadband_reset or new_reference:
             depth = np.full(len(ref), 0.0)
             wrench, centre = np.zeros(4), ref.mean(axis=0)
         else:
             depth = self._depth.depth(markers, tree)
             wrench, centre = compute_wrench(ref, step.displacement, depth)
-            if self._area_depth is not None and tree is not None:
-                depth_area = self._area_depth.depth(markers, areas, tree)
-                wrench[2] = float(np.sqrt(max(wrench[2], 0.0) * float(depth_area.mean())))
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
         contact = self._contact.update(mean_disp)
         return StsReading(
@@ -324,11 +266,9 @@ class StsProcessor:
             deadband_reset=step.deadband_reset,
             processing_ms=(time.perf_counter() - t0) * 1e3,
             pitch_px=self._pitch,
-            areas=areas,
-            depth_area=depth_area,
         )
 
-    def _empty(self, markers: np.ndarray, areas: np.ndarray, t0: float) -> StsReading:
+    def _empty(self, markers: np.ndarray, t0: float) -> StsReading:
         none2 = np.zeros((0, 2))
         return StsReading(
             markers=markers,
@@ -344,6 +284,4 @@ class StsProcessor:
             new_reference=False,
             deadband_reset=False,
             processing_ms=(time.perf_counter() - t0) * 1e3,
-            areas=areas,
-            depth_area=np.zeros(0),
         )

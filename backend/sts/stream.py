@@ -25,9 +25,8 @@ def reprocess(
     frame (None for a visual frame).
 
     ``frames`` are (mode, (H, W, 3) uint8 image, restart) in order, ``restart`` being a
-    step's stored ``sts_reference`` (:class:`backend.store.Step`): the (M, 3) px markers
-    and blob areas ((M, 2) positions in episodes stored before the areas were) the live
-    tracker restarted from before that frame, (0, 2) when it waited for a
+    step's stored ``sts_reference`` (:class:`backend.store.Step`): the (M, 2) px markers
+    the live tracker restarted from before that frame, (0, 2) when it waited for a
     reference frame, None when it went on. With the references an episode recorded
     (schema 4 on), the readings are the live ones exactly, because the live tracker's
     reference was taken before the recording began and is not in the frames. Without
@@ -51,8 +50,7 @@ def reprocess(
         if recorded is None:
             recorded = restart is not None
         if recorded and restart is not None:
-            markers = np.asarray(restart, dtype=np.float64)
-            markers = markers.reshape(-1, markers.shape[1] if markers.ndim == 2 else 2)
+            markers = np.asarray(restart, dtype=np.float64).reshape(-1, 2)
             proc.reset(markers if len(markers) else None)
         elif not recorded and last_mode not in ("", "tactile"):
             proc.reset()

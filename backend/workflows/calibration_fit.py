@@ -99,13 +99,6 @@ class Calibration:
             meta=dict(data.get("meta", {})),
         )
 
-    @property
-    def fz_estimate(self) -> str:
-        """What the F~z it was fitted on was read from (``meta["fz_estimate"]``;
-        :data:`backend.sts.processor.FZ_SPACING` for calibrations stored before it was
-        recorded)."""
-        return str(self.meta.get("fz_estimate", "spacing"))
-
     def with_axes(self, axes: Sequence[str]) -> Calibration:
         bad = [a for a in axes if a not in self.fits]
         if bad:

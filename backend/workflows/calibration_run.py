@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from backend.sts.processor import FZ_ESTIMATE
 from backend.workflows.calibration_fit import Calibration, fit_calibration
 from backend.workflows.headless import wrench4
 from backend.workflows.plots import scatter_fit_png
@@ -180,10 +179,7 @@ def calibration_program(robot, ctx, cfg: CalibrationRunConfig = CalibrationRunCo
         yield from lift(s0)
 
     run = CalibrationRun({a: (np.array(e), np.array(f)) for a, (e, f) in data.items()})
-    # the rig's STS reads F~z from a reference it took from a frame: spacing and size
-    run.calibration = fit_calibration(
-        run.samples, cfg.matched_axes, meta={"seed": cfg.seed, "fz_estimate": FZ_ESTIMATE}
-    )
+    run.calibration = fit_calibration(run.samples, cfg.matched_axes, meta={"seed": cfg.seed})
     units = {
         "x": ("e_x (m)", "F~x (px)"),
         "y": ("e_y (m)", "F~y (px)"),

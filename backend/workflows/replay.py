@@ -27,7 +27,6 @@ from typing import Literal
 import numpy as np
 
 from backend.rig.operator import with_verdict
-from backend.sts.processor import FZ_ESTIMATE, FZ_SPACING
 from backend.workflows.calibration_fit import Calibration
 from backend.workflows.force_matching import matched_poses
 from backend.workflows.headless import pose7, wrench4
@@ -51,9 +50,6 @@ class RawDemo:
     wrench: np.ndarray
     contact: np.ndarray
     seed: int | None = None
-    #: what its F~z was read from (backend.sts.processor.FZ_ESTIMATE or FZ_SPACING: the
-    #: reference its recording stored had blob areas, or positions only)
-    fz_estimate: str = FZ_ESTIMATE
 
     @classmethod
     def from_store(cls, store, episode_id: int) -> RawDemo:
@@ -75,19 +71,7 @@ class RawDemo:
             np.array([s.wrench if s.wrench is not None else [0, 0, 0, 0] for s in steps], float),
             np.array([bool(s.contact) for s in steps]),
             ep.seed,
-            recorded_fz_estimate(steps),
         )
-
-
-def recorded_fz_estimate(steps) -> str:
-    """What the live F~z of recorded ``steps`` was read from: the first stored STS
-    reference's columns tell (positions and areas, or positions only; episodes stored
-    before references were recorded read the spacing alone)."""
-    for step in steps:
-        ref = step.sts_reference
-        if ref is not None and len(ref):
-            return FZ_ESTIMATE if np.asarray(ref).shape[1] == 3 else FZ_SPACING
-    return FZ_SPACING
 
 
 @dataclass

@@ -175,40 +175,12 @@ def calibrate(store: st.Store, request: CalibrateRequest) -> tuple[Any, int | No
 
 
 # ---------------------------------------------------------------- replay
-_FZ_WORDS = {"spacing": "the dots' spacing alone", "spacing+area": "the dots' spacing and size"}
-
-
-def check_fz_estimates(raw, calibration: Any, cal_id: int | None) -> None:
-    """ConfigError unless ``raw``'s recorded F~z and ``calibration``'s were read the same
-    way: force matching turns the demo's F~z into a pose offset through the fit, and the
-    two readings differ in scale (the size-and-spacing reading is 1.4-1.9x the spacing
-    alone on the twin)."""
-    if raw.fz_estimate == calibration.fz_estimate:
-        return
-    what = f"calibration {cal_id}" if cal_id is not None else "the calibration"
-    raw_words = _FZ_WORDS.get(raw.fz_estimate, raw.fz_estimate)
-    cal_words = _FZ_WORDS.get(calibration.fz_estimate, calibration.fz_estimate)
-    fix = (
-        "teach the demo again (or activate a calibration made before this studio read the "
-        "dots' size)"
-        if raw.fz_estimate == "spacing"
-        else "calibrate again"
-    )
-    raise ConfigError(
-        f"raw demo {raw.episode_id} read F~z from {raw_words} but {what} was fitted on "
-        f"F~z read from {cal_words}, so force matching would push to the wrong force; "
-        f"{fix}, or replay it without force matching"
-    )
-
-
 def replay_args(store: st.Store, raw, labels: str, calibration: Any, cal_id: int | None) -> dict:
     """Keyword arguments of :func:`backend.workflows.replay.replay_program` for a headless
     label source (``copy`` takes the switch step of the newest earlier replay of the same
     raw demo that switched)."""
     from backend.workflows.replay import LabelSource, switch_step_for
 
-    if calibration is not None:
-        check_fz_estimates(raw, calibration, cal_id)
     copied = copied_switch(store, raw.episode_id) if labels == "copy" else None
     switch = (
         switch_step_for(cast(LabelSource, labels), raw, copied)

@@ -29,21 +29,11 @@ def indent(points, centre, radius: float, depth: float, principal) -> np.ndarray
     ``dz / Z0 = depth * (1 - (r / radius)^2)^2``; a pinhole at ``principal``
     (px) sees each point at ``principal + (p - principal) / (1 - dz / Z0)``.
     """
-    o = np.asarray(principal, dtype=float)
-    return (
-        o
-        + (np.asarray(points, dtype=float) - o)
-        * magnification(points, centre, radius, depth)[:, None]
-    )
-
-
-def magnification(points, centre, radius: float, depth: float) -> np.ndarray:
-    """(N,) how much larger the pinhole sees each dot of :func:`indent`'s press:
-    ``1 / (1 - dz / Z0)`` (a dot's radius grows by it as the spacing does)."""
     points = np.asarray(points, dtype=float)
     r = np.linalg.norm(points - np.asarray(centre, dtype=float), axis=1)
     dz = depth * np.clip(1.0 - (r / radius) ** 2, 0.0, None) ** 2
-    return 1.0 / (1.0 - dz)
+    o = np.asarray(principal, dtype=float)
+    return o + (points - o) / (1.0 - dz)[:, None]
 
 
 def shear(points, centre, radius: float, dx: float, dy: float, falloff: float = 8.0):
@@ -118,21 +108,16 @@ class FakeSts:
         img = cv2.GaussianBlur(img, (3, 3), 0.7)
         return np.clip(img, 0, 255).astype(np.uint8)
 
-    def coverage(self, dots: np.ndarray, radius=None) -> np.ndarray:
-        """(H, W) anti-aliased dot coverage in [0, 1]; ``radius`` px, one or (N,) per dot."""
+    def coverage(self, dots: np.ndarray, radius: float | None = None) -> np.ndarray:
+        """(H, W) anti-aliased dot coverage in [0, 1]."""
         radius = self.dot_radius if radius is None else radius
-        if len(dots) == 0:
-            return np.zeros((self.height, self.width))
-        dist, idx = cKDTree(dots).query(self._pix, k=1)
-        r = np.broadcast_to(np.asarray(radius, dtype=float), (len(dots),))[idx]
-        return np.clip(r + 0.5 - dist, 0.0, 1.0).reshape(self.height, self.width)
+        dist, _ = cKDTree(dots).query(self._pix, k=1)
+        return np.clip(radius + 0.5 - dist, 0.0, 1.0).reshape(self.height, self.width)
 
-    def tactile(self, dots: np.ndarray | None = None, scale=None) -> np.ndarray:
-        """A tactile frame (LEDs on) with dots at ``dots`` (N, 2) px (default: at rest),
-        each ``scale`` (one or (N,)) times its rest size (default: 1)."""
+    def tactile(self, dots: np.ndarray | None = None) -> np.ndarray:
+        """A tactile frame (LEDs on) with dots at ``dots`` (N, 2) px (default: at rest)."""
         dots = self.grid() if dots is None else dots
-        radius = None if scale is None else self.dot_radius * np.asarray(scale, dtype=float)
-        cov = self.coverage(dots, radius)[..., None]
+        cov = self.coverage(dots)[..., None]
         img = self._base * (1.0 - cov) + cov * np.array(self.dot_colour)
         return self._finish(img)
 
@@ -189,7 +174,7 @@ class RealLikeSts(FakeSts):
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 1, 2)
         return cv2.perspectiveTransform(pts, self.raw_from_rectified).reshape(-1, 2)
 
-    def tactile(self, dots: np.ndarray | None = None, scale=None) -> np.ndarray:
+    def tactile(self, dots: np.ndarray | None = None) -> np.ndarray:
         """A raw frame; ``dots`` are rectified (N, 2) px positions (default: at rest)."""
         dots = self.grid() if dots is None else dots
-        return super().tactile(self.to_raw(dots), scale)
+        return super().tactile(self.to_raw(dots))

@@ -50,7 +50,6 @@ def test_f_tilde_from_stored_sts_frames_matches_the_live_reading(tmp_path: Path)
 
     references = [s.sts_reference for s in tactile]
     assert references[0] is not None and len(references[0]) >= 50  # the live reference
-    assert references[0].shape[1] == 3  # positions and blob areas: F~z reads both
     assert all(r is None for r in references[1:])  # the tracking went on throughout
     recomputed = live_wrench([s.images["sts"] for s in tactile], references)
     assert np.array_equal(recomputed, live)
@@ -84,21 +83,3 @@ def _replay_reads_back_exactly(store: st.Store, episode_id: int) -> None:
     live = np.array([s.wrench for s in tactile], float)
     recomputed = live_wrench([s.images["sts"] for s in tactile], [s.sts_reference for s in tactile])
     assert np.array_equal(recomputed, live)
-
-
-def test_a_stored_sts_reference_keeps_its_areas_and_an_old_one_reads_as_positions() -> None:
-    from backend.store import values as v
-    from backend.store.errors import InvalidValue
-
-    full = np.array([[10.0, 20.0, 31.0], [30.5, 20.25, 29.0]])
-    assert np.array_equal(v.read_sts_reference(v.sts_reference("r", full)), full)
-    old = full[:, :2]
-    assert np.array_equal(v.read_sts_reference(v.sts_reference("r", old)), old)
-    assert v.read_sts_reference(v.sts_reference("r", np.zeros((0, 2)))).shape == (0, 2)
-    for bad, why in (
-        ([[1.0, 2.0, 0.0]], "areas must be positive"),
-        ([[1.0, 2.0, 3.0], [1.0, 2.0]], "expected"),
-        ([[1.0, float("nan")]], "finite"),
-    ):
-        with pytest.raises(InvalidValue, match=why):
-            v.sts_reference("r", bad)

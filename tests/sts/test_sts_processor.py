@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 from backend.sts.config import StsConfig
 from backend.sts.errors import FrameFormatError, TooFewMarkersError
 from backend.sts.processor import StsProcessor
-from tests.fakes.sts_images import indent, magnification, shear, twist
+from tests.fakes.sts_images import indent, shear, twist
 
 
 def settle(proc, frame, n=5):
@@ -19,17 +19,8 @@ def settle(proc, frame, n=5):
     return reading
 
 
-def press(sensor, depth, radius=50.0, centre=None):
-    """The dots' positions under a press (``centre``: the sensor's by default)."""
-    centre = sensor.centre if centre is None else centre
-    return indent(sensor.grid(), centre, radius, depth, sensor.principal)
-
-
-def press_frame(sensor, depth, radius=50.0, centre=None):
-    """A tactile frame of a press: the dots moved and magnified as a pinhole sees them."""
-    centre = sensor.centre if centre is None else centre
-    scale = magnification(sensor.grid(), centre, radius, depth)
-    return sensor.tactile(press(sensor, depth, radius, centre), scale)
+def press(sensor, depth, radius=50.0):
+    return indent(sensor.grid(), sensor.centre, radius, depth, sensor.principal)
 
 
 def test_at_rest_dots_are_found_and_the_wrench_is_exactly_zero(sensor):
@@ -48,7 +39,7 @@ def test_stronger_indentation_raises_fz_monotonically_and_turns_contact_on(senso
     proc = StsProcessor(reference=sensor.tactile())
     fz, contact = [], []
     for depth in np.arange(0.03, 0.40, 0.03):
-        reading = settle(proc, press_frame(sensor, depth), n=3)
+        reading = settle(proc, sensor.tactile(press(sensor, depth)), n=3)
         fz.append(reading.wrench[2])
         contact.append(reading.contact)
         # a centred press pushes no way sideways
@@ -98,7 +89,7 @@ def test_twist_gives_tau_z_of_the_documented_sign(sensor, angle_deg):
 def test_re_references_cleanly_after_a_visual_to_tactile_switch(sensor):
     proc = StsProcessor(reference=sensor.tactile())
     for depth in (0.1, 0.2, 0.3):
-        reading = settle(proc, press_frame(sensor, depth), n=2)
+        reading = settle(proc, sensor.tactile(press(sensor, depth)), n=2)
     assert reading.wrench[2] > 0
     # visual mode, then back: the rig resets; the first frame is still visual (LED link lag)
     proc.reset()
@@ -110,8 +101,7 @@ def test_re_references_cleanly_after_a_visual_to_tactile_switch(sensor):
     assert second.new_reference and second.has_reference
     assert np.array_equal(second.wrench, np.zeros(4))
     ref = proc.reference_markers
-    assert ref.shape[1] == 3 and np.all(ref[:, 2] > 0)  # positions and blob areas
-    assert np.median(cKDTree(new_rest).query(ref[:, :2])[0]) < 0.5
+    assert np.median(cKDTree(new_rest).query(ref)[0]) < 0.5
     later = settle(proc, sensor.tactile(new_rest), n=3)
     assert np.array_equal(later.wrench, np.zeros(4)) and not later.contact
     for dx in (1.0, 2.0, 3.0):
@@ -125,7 +115,7 @@ def test_a_stored_reference_replaces_the_first_frame(sensor):
     again = StsProcessor()
     again.reset(stored)
     assert not again.waiting_for_reference
-    frame = press_frame(sensor, 0.3)
+    frame = sensor.tactile(press(sensor, 0.3))
     a, b = proc.process(frame), again.process(frame)
     assert np.allclose(a.wrench, b.wrench)
 

@@ -104,34 +104,3 @@ def test_cli_refuses_bad_input_with_a_message(tmp_path, capsys):
     with pytest.raises(SystemExit) as err:
         main(["replay", "no-such-dataset", "--data", str(tmp_path)])
     assert err.value.code == 2 and "no-such-dataset" in capsys.readouterr().err
-
-
-def test_force_matching_refuses_a_demo_and_a_calibration_whose_fz_was_read_differently(
-    store, raw_demos, calibration_run
-):
-    import dataclasses
-
-    from backend.sts.processor import FZ_ESTIMATE
-    from backend.workflows.calibration_fit import Calibration
-    from backend.workflows.service import replay_args
-    from sim.configs import ConfigError
-
-    raw = RawDemo.from_store(store, raw_demos["GlassKnobOpen"].episode_id)
-    cal = calibration_run.calibration
-    # what the studio records today: both read F~z from the dots' spacing and size
-    assert raw.fz_estimate == FZ_ESTIMATE and cal.fz_estimate == FZ_ESTIMATE
-    assert replay_args(store, raw, "first_contact", cal, 7)["calibration"] is cal
-    # a calibration stored before F~z read the dots' size
-    old_cal = Calibration.from_dict({**cal.to_dict(), "meta": {}})
-    with pytest.raises(
-        ConfigError,
-        match=r"calibration 7 was fitted on F~z read from the dots' spacing alone.*calibrate again",
-    ):
-        replay_args(store, raw, "first_contact", old_cal, 7)
-    # a demo recorded before: its stored reference has positions only
-    old_raw = dataclasses.replace(raw, fz_estimate="spacing")
-    with pytest.raises(ConfigError, match="teach the demo again"):
-        replay_args(store, old_raw, "first_contact", cal, 7)
-    assert replay_args(store, old_raw, "first_contact", old_cal, 7)["calibration"] is old_cal
-    # without force matching nothing is compared
-    assert replay_args(store, old_raw, "first_contact", None, None)["calibration"] is None
