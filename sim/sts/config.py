@@ -207,7 +207,8 @@ class StsSimConfig:
           springs: those are the whole finger's compliance in series, and the camera
           sits in the housing and sees only the membrane's share (a third);
         - the faint tactile scene out of focus (``tactile_scene_blur_px`` 4: its sharp
-          housing edges would read as dots).
+          housing edges would read as dots), so it is rendered at half resolution
+          (:func:`sim.sts.scene_view.blurred_scale`).
 
         The mechanics (pad springs, gel modulus) are unchanged. Measured on the
         twin's tasks: markers move a third as far (p95 0.35-0.68 pitch in 3 of 4
