@@ -77,8 +77,8 @@ class StsSimulator:
             maxlen=c.mode_latency_frames + 1
         )
         self._last: dict[str, Any] = {}
-        #: the faint tactile scene as drawn (blurred, full size) and the view's render
-        #: count it was made from: a still scene is not blurred again
+        #: a blurred faint tactile scene as drawn (full size) and the view's render count
+        #: it was made from: a still scene is not blurred again
         self._faint: tuple[int, np.ndarray] | None = None
 
     @property
@@ -150,15 +150,13 @@ class StsSimulator:
         sigma = c.tactile_scene_blur_px
         scale = blurred_scale(sigma)
         raw = view.render(data, FAINT_STILL, scale)
+        if not sigma > 0:
+            return raw  # sharp and full size: the view's frame is the faint scene
         if self._faint is not None and self._faint[0] == view.renders:
             return self._faint[1]  # the same render as last time: the same faint scene
-        img = raw
-        if sigma > 0:
-            img = cv2.GaussianBlur(raw, (0, 0), sigma * raw.shape[1] / c.width)
+        img = cv2.GaussianBlur(raw, (0, 0), sigma * raw.shape[1] / c.width)
         if img.shape[:2] != (c.height, c.width):
             img = cv2.resize(img, (c.width, c.height), interpolation=cv2.INTER_LINEAR)
-        elif img is raw:
-            img = raw.copy()  # the view's buffer is overwritten by its next render
         self._faint = (view.renders, img)
         return img
 

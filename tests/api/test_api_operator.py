@@ -52,22 +52,24 @@ def raw_id(s: Served) -> int:
     return run["result"]["episode_id"]
 
 
-def _teaching(step: int):
-    # at least ``step``: at speed 3 a step lasts 33 ms, shorter than one poll, so waiting
-    # for one exact count can miss it and wait out the whole demo
+def _reached(prefix: str, step: int):
+    """The run's progress message starts with ``prefix`` and its first number after it
+    is at least ``step`` (at speed 3 a step lasts 33 ms, shorter than one poll, so
+    waiting for one exact count can miss it and wait out the whole program)."""
+
     def at(run: dict) -> bool:
         msg = run["message"]
-        return msg.startswith("teaching:") and int(msg.split()[1]) >= step
+        return msg.startswith(prefix) and int(msg[len(prefix) :].split()[0]) >= step
 
     return at
+
+
+def _teaching(step: int):
+    return _reached("teaching:", step)
 
 
 def _replaying(step: int):
-    def at(run: dict) -> bool:
-        msg = run["message"]
-        return msg.startswith("replaying step") and int(msg.split()[2]) >= step
-
-    return at
+    return _reached("replaying step", step)
 
 
 def test_mode_switch_over_http_lands_on_the_next_step(s: Served, raw_id: int) -> None:
