@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sim.configs import ConfigError
+from sim.render_env import apply_render_defaults
 
 TARGET_PERCENT = 5.0
 
@@ -65,7 +66,7 @@ def running_studio(folder: Path) -> Iterator[tuple[int, str, str]]:
     """``sts-studio serve`` on the twin on free loopback ports, data under ``folder``;
     yields (its pid, the API URL, the UI URL) once the API answers, stops it after."""
     api, ui = _free_port(), _free_port()
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    env = dict(apply_render_defaults(dict(os.environ)))
     with open(folder / "serve.log", "wb") as log_file:
         proc = subprocess.Popen(
             [sys.executable, "-m", "studio.cli", "serve", "--data", str(folder / "data")]

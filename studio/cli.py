@@ -17,6 +17,7 @@ import typing
 from collections.abc import Sequence
 
 from sim.configs import Command, ConfigError
+from sim.render_env import apply_render_defaults
 from studio.cli_options import add_config_arguments, config_from_namespace
 
 COMMAND_MODULES = (
@@ -96,7 +97,7 @@ def option_names(parser: argparse.ArgumentParser) -> dict[str, str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    apply_render_defaults()  # before anything makes a GL context
     logging.basicConfig(
         level=os.environ.get("STS_STUDIO_LOG", "INFO").upper(),
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
+import sys
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+from sim.render_env import apply_render_defaults
+
+apply_render_defaults()
 os.environ.setdefault("STS_STUDIO_LOG", "WARNING")
 
 try:  # keep torch from oversubscribing the 2 cores of CI
@@ -22,9 +26,6 @@ except ImportError:  # pragma: no cover
 # killed. faulthandler's C-level watchdog thread needs no GIL: re-armed as each test
 # starts, it prints every thread's stack and exits the run if one test (set-up, call and
 # teardown together) takes longer than STS_TEST_STALL_S seconds (default 900).
-import faulthandler
-import sys
-
 _STALL_S = float(os.environ.get("STS_TEST_STALL_S", "900"))
 _stall_fd: list[int] = []  # a copy of the terminal's stderr, made before tests capture fd 2
 

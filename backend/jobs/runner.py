@@ -27,6 +27,7 @@ from typing import Any
 
 from backend import store as st
 from backend.jobs.resources import job_environment, job_threads
+from sim.render_env import apply_render_defaults
 
 log = logging.getLogger(__name__)
 
@@ -76,7 +77,7 @@ def start(
     log_path = logs / f"job-{job.id}.log"
     # fewer threads than cores and a lower priority: the studio beside it keeps its tick
     env = job_environment(os.environ, threads=threads or job_threads())
-    env.setdefault("MUJOCO_GL", "egl")
+    apply_render_defaults(env)
     env["STS_STUDIO_JOB_STDERR_IS_LOG"] = "1"  # its stderr already goes to the log file
     with open(log_path, "ab") as out:
         proc = subprocess.Popen(

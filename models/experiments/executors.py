@@ -30,6 +30,7 @@ from backend import store as st
 from backend.jobs import runner
 from backend.jobs.resources import usable_cores
 from backend.store import jobs as store_jobs
+from sim.render_env import apply_render_defaults
 
 log = logging.getLogger(__name__)
 EXECUTORS = ("local", "ray")
@@ -99,7 +100,7 @@ def run_local(
 
 def _ray_cell(data_dir: str, job_id: int, threads: int) -> int:
     """The Ray task: run one cell job in this worker process."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    apply_render_defaults()
     from models.experiments.cell_job import run_cell
 
     return run_cell(data_dir, job_id, threads)
@@ -123,7 +124,7 @@ def run_ray(
         raise RuntimeError("the ray executor needs ray: pip install 'ray[default]'") from None
     started = False
     if not ray.is_initialized():
-        os.environ.setdefault("MUJOCO_GL", "egl")
+        apply_render_defaults()  # the workers inherit it
         if address or os.environ.get("RAY_ADDRESS"):
             ray.init(address=address or None, log_to_driver=False)
         else:
