@@ -26,8 +26,8 @@ class MarkerDetector:
     threshold of the green channel (a pixel is a dot pixel when it is brighter
     than its Gaussian-weighted local mean by more than ``threshold_c``),
     morphological opening, connected components kept inside the area window,
-    green-weighted centroids (two for a blob that is two touching dots), and
-    markers within ``border_px`` of the edge dropped (the LED ring and warp edges
+    green-weighted centroids (one per dot for a blob that is several touching dots),
+    and markers within ``border_px`` of the edge dropped (the LED ring and warp edges
     live there).
     """
 
@@ -108,7 +108,7 @@ class MarkerDetector:
         cy = np.bincount(lab, weights=weight * self._ys[pix], minlength=n)
         idx = np.flatnonzero(keep & (total > 0))
         pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
-        pts = self._split_pairs(pts, idx, area, lab, pix, weight)
+        pts = self._split_merged(green, labels, stats, pts, idx, lab, pix, weight)
         b = cfg.border_px
         inside = (
             (pts[:, 0] >= b)
@@ -118,31 +118,138 @@ class MarkerDetector:
         )
         return pts[inside]
 
-    def _split_pairs(
+    def _split_merged(
         self,
+        green: np.ndarray,
+        labels: np.ndarray,
+        stats: np.ndarray,
         pts: np.ndarray,
         idx: np.ndarray,
-        area: np.ndarray,
         lab: np.ndarray,
         pix: np.ndarray,
         weight: np.ndarray,
     ) -> np.ndarray:
-        """Two centroids for each blob that is two dots run together (where the
-        membrane is squeezed around a press, neighbouring dots touch and threshold
-        as one): more than ``PAIR_AREA`` times the median blob's area and elongated,
-        its principal variances more than ``PAIR_ELONGATION`` apart (a lone dot, even a
-        magnified or slightly warped one, is near round). Each half of the blob, cut
-        across its major axis at the centroid, gives one centroid.
+        """One centroid per dot for the blobs that are several dots run together (where
+        the membrane is squeezed or magnified around a press, neighbouring dots touch and
+        threshold as one; a dot lost that way reads, through its neighbours' spacing, as
+        depth). A candidate is more than ``PAIR_AREA`` times the median blob's area.
 
-        pts (K, 2) centroids of the kept components ``idx``; ``area`` per label;
+        - One with two or more intensity peaks (local maxima of the green channel
+          smoothed over half a typical dot's radius, at most one within a typical dot's
+          radius) gives a green-weighted centroid per peak, from its pixels nearest that
+          peak. Measured on the twin's real-matched optics, pressing the glass knob at
+          the membrane's centre and 6 mm off it: every dot found, where the connected
+          blobs alone lost 13-25 of 150 and made F~z per newton vary 0.5-1.55x with the
+          press's position (0.96-1.15x with the split).
+        - One with a single peak but elongated, its principal variances more than
+          ``PAIR_ELONGATION`` apart (two discs merged so far that their tops join; a lone
+          dot, even a magnified or slightly warped one, is near round), is cut across
+          its major axis at its centroid, and each half gives one centroid.
+
+        pts (K, 2) centroids of the kept components ``idx``; ``stats`` per label (OpenCV's);
         ``lab``, ``pix``, ``weight``: label, flat index and green weight of each kept
         pixel."""
-        a = area[idx].astype(np.float64)
-        cand = np.flatnonzero(a > PAIR_AREA * np.median(a))
+        a = stats[idx, cv2.CC_STAT_AREA].astype(np.float64)
+        median = float(np.median(a))
+        cand = np.flatnonzero(a > PAIR_AREA * median)
         if len(cand) == 0:
             return pts
+        pts, idx, cand, peak_pts = self._split_by_peaks(
+            green, labels, stats, pts, idx, cand, median, lab, pix, weight
+        )
+        if len(cand):
+            pts = self._split_pairs(pts, idx, cand, lab, pix, weight)
+        return np.concatenate((pts, peak_pts)) if len(peak_pts) else pts
+
+    def _split_by_peaks(
+        self,
+        green: np.ndarray,
+        labels: np.ndarray,
+        stats: np.ndarray,
+        pts: np.ndarray,
+        idx: np.ndarray,
+        cand: np.ndarray,
+        median_area: float,
+        lab: np.ndarray,
+        pix: np.ndarray,
+        weight: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Split the candidates ``cand`` (indices into ``idx``) that have two or more
+        peaks (see :meth:`_split_merged`). Returns the centroids and labels of every
+        other blob, the candidates left (their indices into those) and the split ones'
+        centroids, (P, 2). Works on the candidates' bounding box only."""
+        radius = max(1.0, float(np.sqrt(median_area / np.pi)))
+        size = 2 * round(radius) + 1
+        labs = idx[cand]
+        left, top = stats[labs, cv2.CC_STAT_LEFT], stats[labs, cv2.CC_STAT_TOP]
+        right = left + stats[labs, cv2.CC_STAT_WIDTH]
+        bottom = top + stats[labs, cv2.CC_STAT_HEIGHT]
+        h, w = green.shape
+        # padded so that the smoothing and the peak window see what the whole image has
+        pad = 2 * size
+        x0, y0 = max(0, int(left.min()) - pad), max(0, int(top.min()) - pad)
+        x1, y1 = min(w, int(right.max()) + pad), min(h, int(bottom.max()) + pad)
+        smooth = cv2.GaussianBlur(green[y0:y1, x0:x1].astype(np.float32), (0, 0), 0.5 * radius)
+        peak_top = cv2.dilate(smooth, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+        is_cand = np.zeros(len(stats), dtype=bool)
+        is_cand[labs] = True
+        sub = labels[y0:y1, x0:x1]
+        peak = (smooth >= peak_top) & is_cand[sub]
+        # a flat top can tie over a few neighbouring pixels: one peak per tied patch
+        n_p, _, _, found = cv2.connectedComponentsWithStats(peak.astype(np.uint8), connectivity=8)
+        none = np.zeros((0, 2))
+        if n_p <= 2:
+            return pts, idx, cand, none
+        peaks = found[1:]
+        ij = np.rint(peaks).astype(np.intp)
+        owner = sub[ij[:, 1], ij[:, 0]]
+        peaks = peaks + (x0, y0)
+        counts = np.bincount(owner, minlength=len(stats))
+        split = is_cand & (counts >= 2)
+        if not split.any():
+            return pts, idx, cand, none
+        use = split[owner]
+        peaks, owner = peaks[use], owner[use]
+        # each split blob's pixels go to the nearest of that blob's peaks
+        order = np.argsort(owner, kind="stable")
+        peaks, owner = peaks[order], owner[order]
+        first = np.searchsorted(owner, owner)
+        rank = np.arange(len(owner)) - first
+        table = np.full((len(stats), int(rank.max()) + 1), -1, dtype=np.intp)
+        table[owner, rank] = np.arange(len(owner))
+        on = split[lab]
+        w_on = weight[on]
+        xs, ys = self._xs[pix[on]], self._ys[pix[on]]
+        mine = table[lab[on]]
+        px = np.where(mine >= 0, peaks[mine, 0], np.inf)
+        py = np.where(mine >= 0, peaks[mine, 1], np.inf)
+        nearest = np.argmin((px - xs[:, None]) ** 2 + (py - ys[:, None]) ** 2, axis=1)
+        group = mine[np.arange(len(xs)), nearest]
+        n = len(peaks)
+        wt = np.bincount(group, weights=w_on, minlength=n)
+        hx = np.bincount(group, weights=w_on * xs, minlength=n)
+        hy = np.bincount(group, weights=w_on * ys, minlength=n)
+        good = wt > 0
+        peak_pts = np.column_stack((hx[good], hy[good])) / wt[good, None]
+        keep = ~split[idx]
+        # the candidates not split, renumbered into the kept centroids
+        renumber = np.cumsum(keep) - 1
+        return pts[keep], idx[keep], renumber[cand[keep[cand]]], peak_pts
+
+    def _split_pairs(
+        self,
+        pts: np.ndarray,
+        idx: np.ndarray,
+        cand: np.ndarray,
+        lab: np.ndarray,
+        pix: np.ndarray,
+        weight: np.ndarray,
+    ) -> np.ndarray:
+        """Two centroids for each candidate blob ``cand`` (indices into ``pts`` and ``idx``) that is
+        elongated (see :meth:`_split_merged`): each half of the blob, cut across its
+        major axis at the centroid, gives one centroid."""
         # per-label slot of the candidates; -1 for every other label
-        slot = np.full(int(area.shape[0]), -1, dtype=np.intp)
+        slot = np.full(int(lab.max()) + 1 if len(lab) else 1, -1, dtype=np.intp)
         slot[idx[cand]] = np.arange(len(cand))
         s = slot[lab]
         on = s >= 0
@@ -199,6 +306,7 @@ def grid_regularity(markers: np.ndarray) -> float:
     """
     if len(markers) < 3:
         return 0.0
+
     from scipy.spatial import cKDTree
 
     dist, _ = cKDTree(markers).query(markers, k=2)
