@@ -24,7 +24,6 @@ teacher's hand on the wrist (:mod:`sim.hand`), the contact wrench on the membran
 from __future__ import annotations
 
 import logging
-import os
 from dataclasses import dataclass, field
 
 import mujoco
@@ -72,8 +71,8 @@ class TwinConfig:
     spring: HingeSpring = field(default_factory=HingeSpring)
     render: bool = True
     sts_latency_frames: int = 0  # 1 = the mode change shows one frame late
-    #: STS optics preset (sim.sts.config.STS_OPTICS: "default", "real-matched"); None =
-    #: $STS_STUDIO_STS_OPTICS (``sts-studio --sts-optics``), else "default"
+    #: STS optics preset (sim.sts.config.STS_OPTICS: "real-matched", "narrow"); None =
+    #: $STS_STUDIO_STS_OPTICS (``sts-studio --sts-optics``), else "real-matched"
     sts_optics: str | None = None
 
     def __post_init__(self) -> None:
@@ -84,11 +83,11 @@ class TwinConfig:
 
     def sts_optics_name(self) -> str:
         """The STS optics preset this twin uses (see ``sts_optics``)."""
-        from sim.sts.config import STS_OPTICS_ENV, check_sts_optics
+        from sim.sts.config import default_sts_optics
 
         if self.sts_optics is not None:
             return self.sts_optics
-        return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or "default")
+        return default_sts_optics()
 
 
 #: the twin is at rest when no joint (arm or door) moves faster than this, rad/s: an idle

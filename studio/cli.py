@@ -128,10 +128,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             metavar="NAME",
             type=_sts_optics_name,
             default=None,
-            help="the twin's STS optics preset: default (today's) or real-matched (image "
-            "deformation like real STS footage, weaker force sensing; see "
-            "sim.sts.config.StsSimConfig.matched_to_real); also for the jobs it starts "
-            "(default: $STS_STUDIO_STS_OPTICS, else default)",
+            help="the twin's STS optics preset: real-matched (the real sensor's dot grid, "
+            "moving as in real STS footage; see sim.sts.config.StsSimConfig.matched_to_real) "
+            "or narrow (the twin's optics until session 11: 200 dots seen by a 36 deg "
+            "camera, moving about 3x too far); also for the jobs it starts "
+            "(default: $STS_STUDIO_STS_OPTICS, else real-matched)",
         )
     ns = parser.parse_args(args)
     try:

@@ -26,7 +26,6 @@ The twin's optics preset is ``--sts-optics`` (or ``$STS_STUDIO_STS_OPTICS``).
 from __future__ import annotations
 
 import logging
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -175,14 +174,14 @@ def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
     from backend import store as st
     from backend.workflows.headless import HeadlessRig
     from backend.workflows.service import collect_demos
-    from sim.sts.config import STS_OPTICS_ENV
+    from sim.sts.config import default_sts_optics
     from sim.tasks import TASKS
 
     t0 = time.perf_counter()
     tasks = list(cfg.tasks) or list(TASKS)
     store = st.Store.open_in(scratch)
     result: dict[str, Any] = {
-        "sts_optics": os.environ.get(STS_OPTICS_ENV) or "default",
+        "sts_optics": default_sts_optics(),
         "demos": cfg.demos,
         "seed": cfg.seed,
         "real": {k: list(v) for k, v in REAL.items()},

@@ -85,9 +85,9 @@ def latest_spec(store: st.Store, name: str) -> ExperimentSpec:
 
 def twin_optics() -> str:
     """The STS optics preset the twins of this process (and its jobs) use."""
-    from sim.sts.config import STS_OPTICS_ENV, check_sts_optics
+    from sim.sts.config import default_sts_optics
 
-    return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or "default")
+    return default_sts_optics()
 
 
 def check_same_twin(store: st.Store, name: str, job_id: int | None = None) -> str:
@@ -95,12 +95,14 @@ def check_same_twin(store: st.Store, name: str, job_id: int | None = None) -> st
     ``name`` used another one (its data and cells would be reused as if the twin were
     the same)."""
     from models.request import RequestError
+    from sim.sts.config import recorded_sts_optics
 
     optics = twin_optics()
     for run in experiment_jobs(store, name):
         if run.id == job_id:
             continue
-        used = (run.config or {}).get("sts_optics", "default")
+        # runs recorded before the optics presets existed used today's "narrow" ones
+        used = recorded_sts_optics((run.config or {}).get("sts_optics", "narrow"))
         if used != optics:
             raise RequestError(
                 problems=[

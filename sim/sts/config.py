@@ -8,6 +8,7 @@ m, stiffnesses in SI units. Colours are RGB 0-255.
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
@@ -72,8 +73,9 @@ class StsSimConfig:
     visual mode the membrane adds ``visual_tint`` with weight ``visual_tint_alpha``
     and the dots show with weight ``visual_dot_alpha``; Gaussian ``noise`` (grey
     levels, std) and ``blur_sigma_px`` (0 = none).
-    The defaults are the twin's optics as they have been ("default" in
-    :data:`STS_OPTICS`); :meth:`matched_to_real` is the opt-in "real-matched" preset.
+    The class's own defaults are the "narrow" optics (:data:`STS_OPTICS`: the 36 deg
+    XML camera and 200 dots, the twin's default until session 11); the twin's default
+    preset, :data:`DEFAULT_STS_OPTICS`, is :meth:`matched_to_real` ("real-matched").
     ``mode_latency_frames``: 0 shows a mode change at the next frame, 1 one frame
     later (like the real LED link). ``seed`` seeds the image noise.
     """
@@ -188,10 +190,12 @@ class StsSimConfig:
 
     @classmethod
     def matched_to_real(cls, **changes: object) -> StsSimConfig:
-        """The "real-matched" optics: image-space deformation like real STS footage.
+        """The "real-matched" optics, the twin's default: image-space deformation like
+        real STS footage.
 
-        Opt-in, NOT the default. What it changes against the default, and why: the
-        twin's dots moved 1.1-1.4 pitches (p95) where real footage moves 0.26-0.57.
+        What it changes against the class's defaults (the "narrow" preset), and why:
+        with those the twin's dots moved 1.1-1.4 pitches (p95) where real footage moves
+        0.26-0.57.
 
         - the camera: a wide-angle board camera, fovy 36 -> 53 deg
           (:data:`REAL_MATCHED_FOVY_DEG`, 3.9 px/mm at the membrane instead of 6), set
@@ -211,27 +215,26 @@ class StsSimConfig:
           (:func:`sim.sts.scene_view.blurred_scale`).
 
         The mechanics (pad springs, gel modulus) are unchanged. Measured on the
-        twin's tasks: markers move a third as far (p95 0.35-0.68 pitch in 3 of 4
-        tasks) and tracking improves (tracked share 0.74-0.87 -> 0.94-0.98).
+        twin's tasks (``bench deformation --demos 5``, session 11): markers move a third
+        as far (p95 0.34-0.64 pitch in every task, the real band) and every reference
+        marker is tracked in contact (the narrow optics lose 6-34 %).
 
-        Why it is not the default: force sensing gets worse, and the largest marker
-        motion is still over the real sensor's. Measured with the 7 Nm/rad hinge, the
-        12-step scripted press and the saturation-aware normal fit: ``experiment
-        replay-fm --demos 20`` keeps force-matched success at 100 % and plain at 0 % in
-        every task, but the force-matched F~z error rises to 0.11-0.31 (default
-        0.06-0.17), over the 0.2 bound in GlassKnobClose (0.314; the true force's error
-        is 0.081: the reading, not the replay, is off); the calibration's normal R^2 is
-        0.972 (default 0.993).
-        The two presses of one calibration read up to 40 % apart at the same force:
-        the spacing-based depth reads 0.4-1.15 of the dots' true mean indentation, by
-        an amount that changes from press to press (that true mean itself fits the
-        error with R^2 0.999). And the largest marker motion in contact is 0.9-1.2
-        pitches where real footage shows at most 0.7: the scripted demonstrator pulls
-        with 12-15 N while a door stalls, 1.5x its median, so the largest motion is
-        about 2x the typical frame's 95th percentile against 1.3-1.7x in the real
-        clips. A stiffer gel for both normal and shear does not close it (0.82-1.44
-        pitches at 60 kPa shear modulus, with the normal R^2 at 0.89; measured with the
-        6-step press).
+        Force sensing, measured with the 7 Nm/rad hinge and the 12-step scripted press
+        (session 11, after the marker detector split blobs of several touching dots at
+        their intensity peaks; before that a lost dot read as depth and F~z per newton
+        varied 0.5-1.55x with where a press sat on this wide-angle view): ``experiment
+        replay-fm --demos 20`` gives force-matched success 100 % and plain 0 % in every
+        task, a force-matched F~z error of 0.09-0.17 (the true force's 0.05-0.18), and
+        the calibration's R^2 x 0.992, y 0.994, normal 0.991, torque 0.965; the narrow
+        optics give 0.08-0.14 and normal R^2 0.995.
+
+        Still off: the largest marker motion in contact is up to 1.22 pitches (over 1
+        in three tasks) where real footage shows at most 0.7 (the narrow optics:
+        1.9-4.5). The scripted demonstrator pulls with 12-15 N while a door stalls,
+        1.5x its median, so the largest motion is about 2x the typical frame's 95th
+        percentile against 1.3-1.7x in the real clips. A stiffer gel for both normal and shear did not
+        close it (0.82-1.44 pitches at 60 kPa shear modulus, with the normal R^2 at
+        0.89; measured with the 6-step press and the earlier detector).
 
         changes: further fields to set on top of the preset (e.g. ``seed``).
         """
@@ -253,12 +256,19 @@ class StsSimConfig:
 
 
 #: The twin's named STS optics presets: name -> a function of field changes giving the
-#: config. "default" is :class:`StsSimConfig`'s defaults (today's optics);
-#: "real-matched" is :meth:`StsSimConfig.matched_to_real` (opt-in, see its docstring).
+#: config. "real-matched" is :meth:`StsSimConfig.matched_to_real` (see its docstring);
+#: "narrow" is :class:`StsSimConfig`'s own defaults (the twin's optics until session 11:
+#: the 36 deg XML camera and 200 dots, whose 95th-percentile motion in contact is
+#: 0.8-2.2 pitches where real ones move 0.26-0.57).
 STS_OPTICS: dict[str, Callable[..., StsSimConfig]] = {
-    "default": StsSimConfig,
     "real-matched": StsSimConfig.matched_to_real,
+    "narrow": StsSimConfig,
 }
+#: The preset of a twin that names none and finds no $STS_STUDIO_STS_OPTICS
+DEFAULT_STS_OPTICS = "real-matched"
+#: Names presets had before: a stored record that says one of these means the new name
+#: (an experiment run recorded "default" for what is now "narrow")
+RENAMED_STS_OPTICS = {"default": "narrow"}
 #: Environment variable naming the optics preset of twins whose config names none
 #: (set by ``sts-studio --sts-optics NAME``, inherited by the jobs it starts).
 STS_OPTICS_ENV = "STS_STUDIO_STS_OPTICS"
@@ -267,10 +277,27 @@ STS_OPTICS_ENV = "STS_STUDIO_STS_OPTICS"
 def check_sts_optics(name: str) -> str:
     """Return ``name`` if it names an STS optics preset, else raise ConfigError listing them."""
     if name not in STS_OPTICS:
-        raise ConfigError(
-            f"unknown STS optics preset {name!r}; valid presets: {', '.join(STS_OPTICS)}"
-        )
+        valid = ", ".join(STS_OPTICS)
+        if name in RENAMED_STS_OPTICS:
+            raise ConfigError(
+                f"the STS optics preset {name!r} is now called "
+                f"{RENAMED_STS_OPTICS[name]!r} (the twin's default is "
+                f"{DEFAULT_STS_OPTICS!r}); valid presets: {valid}"
+            )
+        raise ConfigError(f"unknown STS optics preset {name!r}; valid presets: {valid}")
     return name
+
+
+def default_sts_optics() -> str:
+    """The preset of twins that name none: $STS_STUDIO_STS_OPTICS (ConfigError for an
+    invalid one, listing the valid names), else :data:`DEFAULT_STS_OPTICS`."""
+    return check_sts_optics(os.environ.get(STS_OPTICS_ENV) or DEFAULT_STS_OPTICS)
+
+
+def recorded_sts_optics(name: str) -> str:
+    """The current name of a preset as a stored record gives it (a former name mapped
+    through :data:`RENAMED_STS_OPTICS`)."""
+    return RENAMED_STS_OPTICS.get(name, name)
 
 
 def sts_optics_config(name: str, **changes: object) -> StsSimConfig:

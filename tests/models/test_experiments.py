@@ -77,7 +77,7 @@ def test_smoke_runs_to_a_report_locally_and_a_rerun_skips_every_cell(data, capsy
 def test_a_rerun_with_other_sts_optics_is_refused(data, monkeypatch):
     """The data and cells of an experiment are for one twin: a rerun under the other
     optics preset would silently reuse them, so it is refused and names the way out."""
-    monkeypatch.setenv("STS_STUDIO_STS_OPTICS", "real-matched")
+    monkeypatch.setenv("STS_STUDIO_STS_OPTICS", "narrow")  # the data was made with real-matched
     with (
         st.Store.open_in(data) as s,
         pytest.raises(RequestError, match="give the run another name"),

@@ -37,15 +37,17 @@ def test_a_blurred_faint_scene_renders_at_half_resolution_and_looks_the_same(mon
         twin.close()
 
 
-def test_a_sharp_faint_scene_stays_full_resolution_and_a_still_one_is_not_rendered_again(
-    twin: Twin,
-):
-    twin.reset("FlatHandleOpen", 2)
-    view = twin.sts.view
-    assert view is not None
-    first = _tactile(twin)
-    assert view._size == (212, 120)
-    renders = view.renders
-    for _ in range(3):
-        assert np.array_equal(_tactile(twin), first)  # same noise, same scene
-    assert view.renders == renders
+def test_a_sharp_faint_scene_stays_full_resolution_and_a_still_one_is_not_rendered_again():
+    twin = Twin(TwinConfig(sts_optics="narrow"))  # its faint scene is sharp
+    try:
+        twin.reset("FlatHandleOpen", 2)
+        view = twin.sts.view
+        assert view is not None
+        first = _tactile(twin)
+        assert view._size == (212, 120)
+        renders = view.renders
+        for _ in range(3):
+            assert np.array_equal(_tactile(twin), first)  # same noise, same scene
+        assert view.renders == renders
+    finally:
+        twin.close()

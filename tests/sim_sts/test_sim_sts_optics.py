@@ -1,5 +1,5 @@
-"""The twin's named STS optics presets: "default" is today's optics, bit for bit;
-"real-matched" (opt-in) sees the real sensor's dot grid and moves it less."""
+"""The twin's named STS optics presets: "real-matched", the twin's default, sees the real
+sensor's dot grid and moves it less; "narrow" is the twin's former optics, bit for bit."""
 
 from __future__ import annotations
 
@@ -13,19 +13,21 @@ from contact_bench import ContactBench
 from sim.configs import ConfigError
 from sim.start_pose import Q_SEED
 from sim.sts.config import (
+    DEFAULT_STS_OPTICS,
     MEMBRANE_SHEAR_STIFFNESS,
     MEMBRANE_TWIST_STIFFNESS,
     STS_OPTICS,
     STS_OPTICS_ENV,
     StsSimConfig,
+    recorded_sts_optics,
     sts_optics_config,
 )
 from sim.sts.simulator import StsSimulator
 from sim.twin import TwinConfig
 from studio.cli import _set_sts_optics, main
 
-#: The default optics as main had them before the presets existed; the default config
-#: must keep every one of them (so its frames and readings stay bit-identical).
+#: The optics as main had them before the presets existed; the class's defaults (the
+#: "narrow" preset) must keep every one of them (so its frames stay bit-identical).
 TODAY = {
     "dot_cols": 20,
     "dot_rows": 10,
@@ -43,12 +45,23 @@ TODAY = {
 REAL_PITCH = (0.8 * 7.0, 1.2 * 7.7)
 
 
-def test_the_default_config_is_todays_optics(monkeypatch):
+def test_the_twin_defaults_to_real_matched_and_narrow_is_the_former_optics(monkeypatch):
     monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
-    default = StsSimConfig()
-    assert {k: getattr(default, k) for k in TODAY} == TODAY
-    assert STS_OPTICS["default"]() == default == sts_optics_config("default")
-    assert TwinConfig().sts_optics_name() == "default"
+    narrow = StsSimConfig()
+    assert {k: getattr(narrow, k) for k in TODAY} == TODAY
+    assert STS_OPTICS["narrow"]() == narrow == sts_optics_config("narrow")
+    assert TwinConfig().sts_optics_name() == DEFAULT_STS_OPTICS == "real-matched"
+
+
+def test_the_former_name_of_the_narrow_optics_says_what_it_is_now(monkeypatch):
+    with pytest.raises(ConfigError, match="'default' is now called 'narrow'"):
+        sts_optics_config("default")
+    monkeypatch.setenv(STS_OPTICS_ENV, "default")
+    with pytest.raises(ConfigError, match="valid presets: real-matched, narrow"):
+        TwinConfig().sts_optics_name()
+    # an experiment run recorded before the rename means the narrow optics by it
+    assert recorded_sts_optics("default") == "narrow"
+    assert recorded_sts_optics("real-matched") == "real-matched"
 
 
 def test_the_preset_carries_every_optics_change():
@@ -72,10 +85,10 @@ def test_the_preset_carries_every_optics_change():
 
 def test_an_unknown_preset_lists_the_valid_ones(monkeypatch):
     for build in (lambda: sts_optics_config("bogus"), lambda: TwinConfig(sts_optics="bogus")):
-        with pytest.raises(ConfigError, match="valid presets: default, real-matched"):
+        with pytest.raises(ConfigError, match="valid presets: real-matched, narrow"):
             build()
     monkeypatch.setenv(STS_OPTICS_ENV, "bogus")
-    with pytest.raises(ConfigError, match="valid presets: default, real-matched"):
+    with pytest.raises(ConfigError, match="valid presets: real-matched, narrow"):
         TwinConfig().sts_optics_name()
 
 
@@ -84,25 +97,26 @@ def test_the_command_line_option_names_the_twins_preset(monkeypatch, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["replay", "--sts-optics", "bogus"])
     assert exc.value.code == 2
-    assert "valid presets: default, real-matched" in capsys.readouterr().err
+    assert "valid presets: real-matched, narrow" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["experiment", "replay-fm", "--sts-optics", "real-matched", "--help"])
     assert "--sts-optics" in capsys.readouterr().out
-    monkeypatch.setenv(STS_OPTICS_ENV, "default")  # restored after the test
-    _set_sts_optics("real-matched")
-    assert TwinConfig().sts_optics_name() == "real-matched"
-    assert TwinConfig(sts_optics="default").sts_optics_name() == "default"
+    monkeypatch.setenv(STS_OPTICS_ENV, "real-matched")  # restored after the test
+    _set_sts_optics("narrow")
+    assert TwinConfig().sts_optics_name() == "narrow"
+    assert TwinConfig(sts_optics="real-matched").sts_optics_name() == "real-matched"
 
 
-def test_the_twins_default_sensor_draws_todays_frames(sphere_bench, monkeypatch):
-    """The twin's sensor, built through the preset registry, draws the same frames as a
-    sensor with today's values set explicitly, and leaves the XML camera alone."""
-    monkeypatch.delenv(STS_OPTICS_ENV, raising=False)
+def test_the_twins_narrow_sensor_draws_the_former_frames(sphere_bench, monkeypatch):
+    """The twin's sensor under the narrow preset, built through the preset registry,
+    draws the same frames as a sensor with the former values set explicitly, and leaves
+    the XML camera alone."""
+    monkeypatch.setenv(STS_OPTICS_ENV, "narrow")
     twin = sphere_bench.twin
     twin.reset_to_joints(Q_SEED)
     sphere_bench.move_to(np.array([0.0, 0.0, 0.008, 0.0, 0.0, 0.0]))
     sphere_bench.step(6)
-    twin._sts = None  # built anew from the twin's (default) config
+    twin._sts = None  # built anew from the twin's (narrow) config
     explicit = StsSimulator(
         sphere_bench.model,
         twin.renderer,

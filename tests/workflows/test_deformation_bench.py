@@ -24,7 +24,7 @@ def _cli(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
     )  # fmt: skip
 
 
-@pytest.mark.parametrize(("optics", "markers"), [("default", 200), ("real-matched", 150)])
+@pytest.mark.parametrize(("optics", "markers"), [("narrow", 200), ("real-matched", 150)])
 def test_a_demo_per_optics_gives_the_real_sensors_figures_beside_the_twins(
     tmp_path, optics, markers
 ):
