@@ -57,6 +57,12 @@ class RobotBackend(ABC):
     #: nothing moves.
     idle: bool = False
 
+    def sts_sensor(self) -> str | None:
+        """What the STS frames come from, recorded in each episode's settings
+        (``sts_optics``): a simulated sensor's optics preset (sim.sts.config.STS_OPTICS);
+        None for a physical sensor."""
+        return None
+
     @abstractmethod
     def connect(self) -> None: ...
 

@@ -41,6 +41,12 @@ class TwinRobot(RobotBackend):
     def connected(self) -> bool:
         return self.twin is not None
 
+    def sts_sensor(self) -> str | None:
+        from sim.twin import TwinConfig
+
+        config = self.twin.config if self.twin is not None else self._config or TwinConfig()
+        return config.sts_optics_name()
+
     def _tw(self):
         if self.twin is None:
             raise NotConnectedError("the twin is not connected; call connect() first")

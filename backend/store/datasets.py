@@ -67,6 +67,7 @@ def create_dataset(
                 f"SELECT id, status, calibration_id FROM episodes WHERE id IN ({marks})", ids
             )
         }
+        _check_one_sensor(db, ids)
         for i in ids:
             if i not in rows:
                 raise NotFound("episode", i)
@@ -102,6 +103,31 @@ def create_dataset(
         )
     log.info("dataset %s: %d episodes", name, len(ids))
     return get_dataset(store, name=name)
+
+
+def _check_one_sensor(db: Any, ids: list[int]) -> None:
+    """InvalidValue when the episodes recorded different simulated STS optics (their
+    settings' ``sts_optics``; episodes without one, physical or older, take no part):
+    a policy trained on both would learn two sensors as one."""
+    marks = ",".join("?" * len(ids))
+    by_optics: dict[str, list[int]] = {}
+    for i, optics in db.execute(
+        f"SELECT id, json_extract(settings, '$.sts_optics') FROM episodes WHERE id IN ({marks})",
+        ids,
+    ):
+        if isinstance(optics, str):
+            by_optics.setdefault(optics, []).append(int(i))
+    if len(by_optics) > 1:
+        parts = "; ".join(
+            f"{name}: {len(eps)} (e.g. {', '.join(map(str, sorted(eps)[:3]))})"
+            for name, eps in sorted(by_optics.items())
+        )
+        raise InvalidValue(
+            "episode_ids",
+            f"the episodes were recorded with different STS optics ({parts}); a dataset "
+            "holds one sensor's frames: pick the episodes of one (Review filters by label "
+            "and task; the optics are in each episode's settings)",
+        )
 
 
 def _episode_id(value: Any) -> int:
