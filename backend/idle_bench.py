@@ -66,7 +66,8 @@ def running_studio(folder: Path) -> Iterator[tuple[int, str, str]]:
     """``sts-studio serve`` on the twin on free loopback ports, data under ``folder``;
     yields (its pid, the API URL, the UI URL) once the API answers, stops it after."""
     api, ui = _free_port(), _free_port()
-    env = dict(apply_render_defaults(dict(os.environ)))
+    env = dict(os.environ)
+    apply_render_defaults(env)
     with open(folder / "serve.log", "wb") as log_file:
         proc = subprocess.Popen(
             [sys.executable, "-m", "studio.cli", "serve", "--data", str(folder / "data")]

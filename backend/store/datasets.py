@@ -61,13 +61,15 @@ def create_dataset(
         raise InvalidValue("episode_ids", "no episodes selected; a dataset needs at least one")
     with store.write() as db:
         marks = ",".join("?" * len(ids))
-        rows = {
-            r[0]: (r[1], r[2])
-            for r in db.execute(
-                f"SELECT id, status, calibration_id FROM episodes WHERE id IN ({marks})", ids
-            )
-        }
-        _check_one_sensor(db, ids)
+        rows: dict[int, tuple[str, int | None]] = {}
+        optics: dict[int, Any] = {}
+        for i, status, calibration, sensor in db.execute(
+            "SELECT id, status, calibration_id, json_extract(settings, '$.sts_optics')"
+            f" FROM episodes WHERE id IN ({marks})",
+            ids,
+        ):
+            rows[i] = (status, calibration)
+            optics[i] = sensor
         for i in ids:
             if i not in rows:
                 raise NotFound("episode", i)
@@ -75,6 +77,7 @@ def create_dataset(
                 raise InvalidValue(
                     "episode_ids", f"episode {i} is {rows[i][0]}; datasets hold complete episodes"
                 )
+        _check_one_sensor(optics)
         if calibration_id is None:
             used = sorted({c for _s, c in rows.values() if c is not None})
             if len(used) > 1:
@@ -105,18 +108,14 @@ def create_dataset(
     return get_dataset(store, name=name)
 
 
-def _check_one_sensor(db: Any, ids: list[int]) -> None:
-    """InvalidValue when the episodes recorded different simulated STS optics (their
-    settings' ``sts_optics``; episodes without one, physical or older, take no part):
-    a policy trained on both would learn two sensors as one."""
-    marks = ",".join("?" * len(ids))
+def _check_one_sensor(optics: dict[int, Any]) -> None:
+    """InvalidValue when the episodes (id -> their settings' ``sts_optics``) recorded
+    different simulated STS optics (episodes without one, physical or older, take no
+    part): a policy trained on both would learn two sensors as one."""
     by_optics: dict[str, list[int]] = {}
-    for i, optics in db.execute(
-        f"SELECT id, json_extract(settings, '$.sts_optics') FROM episodes WHERE id IN ({marks})",
-        ids,
-    ):
-        if isinstance(optics, str):
-            by_optics.setdefault(optics, []).append(int(i))
+    for i, name in optics.items():
+        if isinstance(name, str):
+            by_optics.setdefault(name, []).append(int(i))
     if len(by_optics) > 1:
         parts = "; ".join(
             f"{name}: {len(eps)} (e.g. {', '.join(map(str, sorted(eps)[:3]))})"

@@ -6,6 +6,8 @@ Coordinates are pixels of the rectified image: x to the right (column), y down
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import cv2
 import numpy as np
 
@@ -17,6 +19,17 @@ from backend.sts.errors import FrameFormatError
 PAIR_ELONGATION = 2.5
 #: ... provided it is also this much larger than the median blob
 PAIR_AREA = 1.3
+
+
+class _Blobs(NamedTuple):
+    """A frame's thresholded blobs, as the centroid and split steps share them."""
+
+    green: np.ndarray  # (H, W) uint8, the channel the dots are found in
+    labels: np.ndarray  # (H, W) connected-component label of each pixel
+    stats: np.ndarray  # OpenCV's per-label stats (bounding box, area)
+    lab: np.ndarray  # label of each kept pixel
+    pix: np.ndarray  # flat index of each kept pixel
+    weight: np.ndarray  # green weight of each kept pixel (float64)
 
 
 class MarkerDetector:
@@ -108,7 +121,7 @@ class MarkerDetector:
         cy = np.bincount(lab, weights=weight * self._ys[pix], minlength=n)
         idx = np.flatnonzero(keep & (total > 0))
         pts = np.column_stack((cx[idx] / total[idx], cy[idx] / total[idx]))
-        pts = self._split_merged(green, labels, stats, pts, idx, lab, pix, weight)
+        pts = self._split_merged(_Blobs(green, labels, stats, lab, pix, weight), pts, idx)
         b = cfg.border_px
         inside = (
             (pts[:, 0] >= b)
@@ -118,17 +131,7 @@ class MarkerDetector:
         )
         return pts[inside]
 
-    def _split_merged(
-        self,
-        green: np.ndarray,
-        labels: np.ndarray,
-        stats: np.ndarray,
-        pts: np.ndarray,
-        idx: np.ndarray,
-        lab: np.ndarray,
-        pix: np.ndarray,
-        weight: np.ndarray,
-    ) -> np.ndarray:
+    def _split_merged(self, blobs: _Blobs, pts: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """One centroid per dot for the blobs that are several dots run together (where
         the membrane is squeezed or magnified around a press, neighbouring dots touch and
         threshold as one; a dot lost that way reads, through its neighbours' spacing, as
@@ -146,38 +149,25 @@ class MarkerDetector:
           dot, even a magnified or slightly warped one, is near round), is cut across
           its major axis at its centroid, and each half gives one centroid.
 
-        pts (K, 2) centroids of the kept components ``idx``; ``stats`` per label (OpenCV's);
-        ``lab``, ``pix``, ``weight``: label, flat index and green weight of each kept
-        pixel."""
-        a = stats[idx, cv2.CC_STAT_AREA].astype(np.float64)
+        pts (K, 2) centroids of the kept components ``idx`` of ``blobs``."""
+        a = blobs.stats[idx, cv2.CC_STAT_AREA].astype(np.float64)
         median = float(np.median(a))
         cand = np.flatnonzero(a > PAIR_AREA * median)
         if len(cand) == 0:
             return pts
-        pts, idx, cand, peak_pts = self._split_by_peaks(
-            green, labels, stats, pts, idx, cand, median, lab, pix, weight
-        )
+        pts, idx, cand, peak_pts = self._split_by_peaks(blobs, pts, idx, cand, median)
         if len(cand):
-            pts = self._split_pairs(pts, idx, cand, lab, pix, weight)
+            pts = self._split_pairs(blobs, pts, idx, cand)
         return np.concatenate((pts, peak_pts)) if len(peak_pts) else pts
 
     def _split_by_peaks(
-        self,
-        green: np.ndarray,
-        labels: np.ndarray,
-        stats: np.ndarray,
-        pts: np.ndarray,
-        idx: np.ndarray,
-        cand: np.ndarray,
-        median_area: float,
-        lab: np.ndarray,
-        pix: np.ndarray,
-        weight: np.ndarray,
+        self, blobs: _Blobs, pts: np.ndarray, idx: np.ndarray, cand: np.ndarray, median_area: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Split the candidates ``cand`` (indices into ``idx``) that have two or more
         peaks (see :meth:`_split_merged`). Returns the centroids and labels of every
         other blob, the candidates left (their indices into those) and the split ones'
         centroids, (P, 2). Works on the candidates' bounding box only."""
+        green, labels, stats, lab, pix, weight = blobs
         radius = max(1.0, float(np.sqrt(median_area / np.pi)))
         size = 2 * round(radius) + 1
         labs = idx[cand]
@@ -237,17 +227,12 @@ class MarkerDetector:
         return pts[keep], idx[keep], renumber[cand[keep[cand]]], peak_pts
 
     def _split_pairs(
-        self,
-        pts: np.ndarray,
-        idx: np.ndarray,
-        cand: np.ndarray,
-        lab: np.ndarray,
-        pix: np.ndarray,
-        weight: np.ndarray,
+        self, blobs: _Blobs, pts: np.ndarray, idx: np.ndarray, cand: np.ndarray
     ) -> np.ndarray:
         """Two centroids for each candidate blob ``cand`` (indices into ``pts`` and ``idx``) that is
         elongated (see :meth:`_split_merged`): each half of the blob, cut across its
         major axis at the centroid, gives one centroid."""
+        lab, pix, weight = blobs.lab, blobs.pix, blobs.weight
         # per-label slot of the candidates; -1 for every other label
         slot = np.full(int(lab.max()) + 1 if len(lab) else 1, -1, dtype=np.intp)
         slot[idx[cand]] = np.arange(len(cand))
