@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from backend.sts.errors import FrameFormatError
 from sim.configs import ConfigError
 from sim.contract import IMAGE_HEIGHT, IMAGE_WIDTH
@@ -87,6 +89,10 @@ class StsConfig:
     lowpass_new: float = 0.7
     # Depth from marker spacing: depth = 1 - d0 / d, clipped below depth_min.
     depth_min: float = 0.0
+    # The wrench's shear and torque leave out the pressing's magnification about the
+    # rectified camera's principal point (None: the image centre); see backend.sts.wrench.
+    perspective_correction: bool = True
+    principal_point_px: tuple[float, float] | None = None
     # Contact flag hysteresis on the mean marker displacement (px).
     contact_on_px: float = 0.7
     contact_off_px: float = 0.25
@@ -139,6 +145,27 @@ class StsConfig:
         for name in ("deadband_px", "outlier_std", "outlier_min_px"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
+        pp = self.principal_point_px
+        if pp is not None:
+            try:
+                point = tuple(float(v) for v in pp)
+            except (TypeError, ValueError):
+                point = ()
+            if len(point) != 2 or not all(math.isfinite(v) for v in point):
+                raise ConfigError(
+                    f"principal_point_px must be two finite numbers (x, y) px or null "
+                    f"(the image centre), got {pp!r}"
+                )
+            object.__setattr__(self, "principal_point_px", point)
+
+    @property
+    def principal_point(self) -> np.ndarray | None:
+        """(2,) px point the perspective correction magnifies about; None when off."""
+        if not self.perspective_correction:
+            return None
+        if self.principal_point_px is not None:
+            return np.array(self.principal_point_px, float)
+        return np.array([(self.image_width - 1) / 2, (self.image_height - 1) / 2])
 
     @property
     def size(self) -> tuple[int, int]:

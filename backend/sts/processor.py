@@ -248,7 +248,9 @@ class StsProcessor:
             wrench, centre = np.zeros(4), ref.mean(axis=0)
         else:
             depth = self._depth.depth(markers, tree)
-            wrench, centre = compute_wrench(ref, step.displacement, depth)
+            wrench, centre = compute_wrench(
+                ref, step.displacement, depth, self.config.principal_point
+            )
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
         contact = self._contact.update(mean_disp)
         return StsReading(

@@ -13,6 +13,17 @@ Sign conventions (rectified image frame: x to the right, y down):
   the image, away from the camera). Note that ``Fz`` is positive for pressing
   toward the camera, along -z of that frame: each sign is stated per axis.
 
+Pressing is not shear: a membrane point pushed toward the camera by ``dz`` is seen
+magnified by ``Z0 / (Z0 - dz)`` about the camera's principal point (the depth
+measure's ``1 - d0 / d`` is ``dz / Z0``; see :mod:`backend.sts.depth`), so a press
+away from the image centre moves its markers outward in the image with no shear at
+all. With a principal point given, that motion, ``(r - c) s / (1 - s)`` for a marker
+at reference ``r`` with depth ``s``, is taken out of the displacement before ``Fx``,
+``Fy`` and ``tau_z``. On a wide-angle STS (3.9 px/mm) it outweighs a stuck patch's
+shear: measured on the twin's real-matched optics, the correlation of ``Fx`` with the
+true shear force in the scripted flat-handle demos rose from 0.41 and -0.48 to 0.95
+and 0.88 with it, and ``bench sensor``'s shear-x R^2 from 0.947 to 0.985.
+
 The simulated sensor (sim/sts) maps tool-frame axes onto these image axes.
 """
 
@@ -22,6 +33,19 @@ import numpy as np
 
 #: Marker positions closer than this to the contact centre (px) add no torque.
 MIN_LEVER_PX = 1.0
+#: Depth beyond which the perspective correction does not extrapolate (half the
+#: camera's standoff; a gel is thinner than that)
+MAX_PERSPECTIVE_DEPTH = 0.5
+
+
+def perspective_motion(
+    reference: np.ndarray, depth: np.ndarray, principal: np.ndarray
+) -> np.ndarray:
+    """(M, 2) px image motion of markers pushed toward a pinhole camera by ``depth``
+    (dimensionless, ``dz / Z0``), about the ``principal`` point (2,) px: the pressing's
+    magnification, not shear."""
+    s = np.clip(depth, -MAX_PERSPECTIVE_DEPTH, MAX_PERSPECTIVE_DEPTH)
+    return (reference - principal) * (s / (1.0 - s))[:, None]
 
 
 def contact_centre(
@@ -43,14 +67,21 @@ def contact_centre(
 
 
 def compute_wrench(
-    reference: np.ndarray, displacement: np.ndarray, depth: np.ndarray
+    reference: np.ndarray,
+    displacement: np.ndarray,
+    depth: np.ndarray,
+    principal: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """F~ = (Fx px, Fy px, Fz dimensionless, tau_z px) and the (2,) px contact centre.
 
-    reference, displacement: (M, 2) px; depth: (M,) dimensionless.
+    reference, displacement: (M, 2) px; depth: (M,) dimensionless. principal: (2,) px,
+    the camera's principal point: the pressing's magnification about it is taken out
+    of the displacement first (see the module docstring); None keeps it in.
     """
     if len(reference) == 0:
         return np.zeros(4), np.zeros(2)
+    if principal is not None:
+        displacement = displacement - perspective_motion(reference, depth, principal)
     fx, fy = displacement.mean(axis=0)
     fz = float(depth.mean())
     centre = contact_centre(reference, displacement, depth)

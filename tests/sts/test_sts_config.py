@@ -48,3 +48,14 @@ def test_unknown_keys_and_presets_name_the_valid_ones():
     with pytest.raises(ConfigError, match="real"):
         preset("nope")
     assert PRESETS["real"].size == (160, 120)
+
+
+def test_the_principal_point_is_the_image_centre_unless_given():
+    assert np.array_equal(StsConfig().principal_point, [105.5, 59.5])
+    given = StsConfig.from_json(StsConfig(principal_point_px=(100.0, 62.5)).to_json())
+    assert given.principal_point_px == (100.0, 62.5)  # a JSON list comes back as the pair
+    assert np.array_equal(given.principal_point, [100.0, 62.5])
+    assert StsConfig(perspective_correction=False).principal_point is None
+    for bad in ([1.0], "centre", [1.0, float("nan")]):
+        with pytest.raises(ConfigError, match="principal_point_px must be two finite numbers"):
+            StsConfig(principal_point_px=bad)  # type: ignore[arg-type]

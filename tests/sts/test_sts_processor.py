@@ -167,3 +167,33 @@ def test_real_like_warped_recording_finds_markers_and_signals_a_press(real_senso
     # without the homography the same frames give markers in the wrong (raw) places
     raw = StsProcessor(cfg.replace(homography=None)).set_reference(s.tactile())
     assert np.mean(cKDTree(raw).query(grid)[0] < 1.0) < 0.5
+
+
+def test_an_off_centre_press_reads_less_as_shear_with_the_perspective_correction(sensor):
+    """A press 50 px right of the camera's axis moves its dots outward in the image (the
+    pinhole magnifies the patch about the principal point): that is depth, not shear.
+    The correction takes out the magnification the spacing depth measures; that depth
+    reads low at the patch's rim (its spacing is squeezed by the depth's gradient), so
+    it takes out part of it on this steep synthetic press (on the twin's presses, which
+    the membrane smooths, the shear readings follow the true shear: bench deformation)."""
+    grid = sensor.grid()
+    off = (sensor.principal[0] + 50.0, sensor.principal[1] + 15.0)
+    outward = (indent(grid, off, 45.0, 0.1, sensor.principal) - grid).mean(axis=0)
+    readings = {}
+    for correct in (True, False):
+        proc = StsProcessor(StsConfig(perspective_correction=correct), reference=sensor.tactile())
+        for step in np.linspace(0.1, 1.0, 10):
+            frame = sensor.tactile(indent(grid, off, 45.0, 0.1 * step, sensor.principal))
+            reading = settle(proc, frame, n=3)
+        readings[correct] = reading.wrench
+    assert readings[True][2] == pytest.approx(readings[False][2], rel=0.1)  # the same depth
+    assert readings[False][0] == pytest.approx(outward[0], rel=0.2)  # read as a pull to +x
+    assert 0 < readings[True][0] < 0.8 * readings[False][0]
+    assert 0 < readings[True][1] < 0.9 * readings[False][1]
+    # a shear on top still reads as itself
+    proc = StsProcessor(reference=sensor.tactile())
+    for step in np.linspace(0.1, 1.0, 10):
+        pressed = indent(grid, off, 45.0, 0.1 * step, sensor.principal)
+        corrected = settle(proc, sensor.tactile(shear(pressed, off, 25.0, 0.0, 3.0 * step)), n=3)
+    applied = (shear(grid, off, 25.0, 0.0, 3.0) - grid).mean(axis=0)[1]
+    assert corrected.wrench[1] - readings[True][1] == pytest.approx(applied, rel=0.25)
