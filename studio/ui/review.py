@@ -53,7 +53,8 @@ def _series(*labels: str, colors=("#e6194b", "#3cb44b", "#4363d8", "#f58231")) -
 
 def heading(ep: st.Episode) -> str:
     """The opened episode's heading line: id, kind, task, seed, outcome (with the failure
-    reason), steps and status; a deleted or aborted episode says why."""
+    reason), steps and status; a deleted or aborted episode says why; the simulated STS
+    optics its frames were drawn with, where it records them (a twin episode)."""
     why = f" ({ep.failure_reason})" if ep.failure_reason else ""
     status = {
         "deleted": f"deleted: {ep.deleted_reason}",
@@ -64,6 +65,7 @@ def heading(ep: st.Episode) -> str:
         f"**{ep.outcome}**{why} · {ep.step_count} steps · {status}"
         + (f" · replay of {ep.parent_id}" if ep.parent_id else "")
         + (f" · labels {', '.join(ep.labels)}" if ep.labels else "")
+        + (f" · twin STS optics {optics}" if (optics := ep.settings.get("sts_optics")) else "")
     )
 
 

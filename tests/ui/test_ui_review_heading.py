@@ -23,3 +23,15 @@ def test_an_aborted_episode_says_why_as_a_deleted_one_does(tmp_path):
         assert line.endswith(f"aborted: {why}")
         st.delete_episode(store, episode_id=ep.id, reason="a bad start")
         assert heading(st.get_episode(store, episode_id=ep.id)).endswith("deleted: a bad start")
+
+
+def test_a_twin_episode_names_the_sts_optics_that_drew_its_frames(tmp_path):
+    with st.Store.open_in(tmp_path) as store:
+        twin = st.begin_episode(
+            store, kind="raw", task="GlassKnobOpen", seed=1, settings={"sts_optics": "narrow"}
+        )
+        other = st.begin_episode(store, kind="raw", task="GlassKnobOpen", seed=2)
+        assert heading(st.get_episode(store, episode_id=twin.id)).endswith(
+            " · twin STS optics narrow"
+        )
+        assert "optics" not in heading(st.get_episode(store, episode_id=other.id))
