@@ -15,7 +15,12 @@ Nm/rad plain replays of both close tasks succeed, at 6 and 8 they fail in every 
 force-matched ones succeed. A kitchen cabinet's self-closing hinges plausibly pull with
 2-4 Nm at closed (two concealed hinges of ~1-2 Nm each), i.e. 6-11 Nm/rad over a 0.35 rad
 closing region. 7 Nm/rad is the middle of the twin's 6-8 Nm/rad band and inside that
-estimate; from about 11 Nm/rad the scripted demonstrator loses the glass knob. In
+estimate; from about 11 Nm/rad the scripted demonstrator loses the glass knob. With the
+"real-matched" STS optics (the twin's default since session 11; session 12's sweep, 5
+demos per task and value) the band is 7-8 Nm/rad: at 6 one plain GlassKnobClose replay
+of five still succeeds, and from 9 the force-matched glass-knob opening fails (40 % at 9,
+0 % at 10, where one raw demo of five fails too): the door then needs more pull than
+the knob's grip gives. 7 stays inside both bands. In
 its first version the twin used 4 Nm/rad, because its demonstrator could not open against more
 (its pull along the arc was capped near 5 N, below what the spring needs at closed).
 Measuring the real cabinet's closing torque (a spring scale on the handle at a few
@@ -130,7 +135,8 @@ PHYSICS: dict[str, PhysicsParameter] = {
         PhysicsParameter(
             "hinge_stiffness", "Nm/rad", 7.0, 3.0, 12.0,
             "identified from the paper's behaviour (plain replays slip in all four tasks, "
-            "force-matched ones succeed): the twin shows it at 6-8 Nm/rad, not at 4; two "
+            "force-matched ones succeed): the twin shows it at 6-8 Nm/rad (7-8 with the "
+            "real-matched optics), not at 4; two "
             "concealed self-closing hinges give 2-4 Nm at closed = 6-11 Nm/rad over 0.35 "
             "rad (estimate); 7 is the middle of 6-8 (module docstring)",
             _set_spring("stiffness"), _get_spring("stiffness"),
@@ -176,8 +182,10 @@ PHYSICS: dict[str, PhysicsParameter] = {
         ),
         PhysicsParameter(
             "gel_shear_stiffness", "N/m", 1500.0, 1000.0, 2500.0,
-            "the finger's lumped shear stiffness (membrane 4.5 kN/m in series with the "
-            "housing and gripper mount; sim.sts.config.MEMBRANE_SHEAR_STIFFNESS)",
+            "the finger's lumped shear stiffness: the membrane's stuck patch (4.5 kN/m at "
+            "a 5 mm footprint, 10 kN/m at the glass knob's 11 mm; "
+            "sim.sts.config.MEMBRANE_SHEAR_MODULUS) in series with the housing and "
+            "gripper mount",
             _set_stiffness(("sts_pad_x", "sts_pad_y")), _get_stiffness(("sts_pad_x", "sts_pad_y")),
         ),
     )

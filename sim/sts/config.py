@@ -19,22 +19,18 @@ from sim.scene import MEMBRANE_GEOM, STS_CAMERA, TOOL_SITE
 
 ForceSource = Literal["contact", "pad"]
 
-#: N/m, shear stiffness of the membrane's stuck patch against the camera. Mindlin's
-#: tangential stiffness of a bonded circular patch, 8 G a / (2 - nu), for a silicone gel
-#: of shear modulus G ~ 0.17 MPa (E ~ 0.5 MPa, Shore ~A15, nu ~ 0.5) and a patch radius
-#: a ~ 5 mm (the knob's and the handle's footprints). The pad joints' 1.5 kN/m shear
-#: spring is the whole finger's (membrane, 3-D printed housing and the gripper mount it
-#: sits on, in series); the camera is fixed in the housing, so it sees only the
-#: membrane's share, 1.5 / 4.5 of the pad's shear travel; the rest (1 / (1/1500 -
-#: 1/4500) = 2.25 kN/m) is the finger and its mount, which move camera and membrane
-#: together. Used by the "real-matched" optics (:meth:`StsSimConfig.matched_to_real`).
-MEMBRANE_SHEAR_STIFFNESS = 4500.0
-#: Nm/rad, torsional stiffness of the membrane's stuck patch against the camera, by the
-#: same argument: Mindlin's 16 G a^3 / 3 with G ~ 0.17 MPa and a ~ 10 mm (half the
-#: length of the flat handle's strip of contact across the membrane; the round knob
-#: turns by torsional friction only, well inside it). The pad's 0.3 Nm/rad twist spring
-#: is the finger's in series; the camera sees a third of its turn.
-MEMBRANE_TWIST_STIFFNESS = 0.9
+#: Pa, shear modulus of the STS membrane's silicone gel: G ~ 0.17 MPa (E ~ 0.5 MPa,
+#: Shore ~A15, nu ~ 0.5). With it the stuck patch's stiffness against the camera follows
+#: the contact's own footprint every frame (Mindlin's bonded circular patch: shear
+#: 8 G a / (2 - nu), twist 16 G a^3 / 3, ``a`` the footprint's equivalent radius; see
+#: :meth:`sim.sts.deformation.DeformationModel.patch_stiffness`). The pad joints' shear
+#: and twist springs are the whole finger's (membrane, 3-D printed housing and the
+#: gripper mount it sits on, in series); the camera is fixed in the housing, so it sees
+#: only the membrane's share of the pad's travel. Used by the "real-matched" optics
+#: (:meth:`StsSimConfig.matched_to_real`).
+MEMBRANE_SHEAR_MODULUS = 0.17e6
+#: Poisson's ratio of the gel (nearly incompressible silicone)
+MEMBRANE_POISSON = 0.5
 #: Degrees, vertical field of view of the "real-matched" optics' board camera: 90 deg
 #: across the 212 x 120 diagonal, 30.5 mm behind the membrane, so 3.9 px per mm there
 #: and the 34 x 24 mm membrane fills the middle of the image with the housing's rim
@@ -57,7 +53,9 @@ class StsSimConfig:
     membrane's box (a wide-angle camera sees past its edge).
     Gel: ``foundation_modulus`` (N/m^3) of the Winkler layer; ``shear_stiffness``
     (N/m) and ``twist_stiffness`` (Nm/rad) of the stuck patch, None = the pad
-    joints' spring stiffness in the model; ``falloff_m`` width of the smooth decay
+    joints' spring stiffness in the model; or ``membrane_shear_modulus`` (Pa): the
+    stuck patch's stiffness then follows each frame's footprint (Mindlin), never below
+    the pad joints' springs (the camera sees at most the whole pad's travel); ``falloff_m`` width of the smooth decay
     of shear and twist outside the contact patch; ``dilation`` radial in-plane
     displacement per m of indentation; ``smoothing_m`` membrane smoothing of the
     indentation field (Gaussian sigma).
@@ -97,6 +95,7 @@ class StsSimConfig:
     foundation_modulus: float = 1.2e7
     shear_stiffness: float | None = None
     twist_stiffness: float | None = None
+    membrane_shear_modulus: float | None = None
     falloff_m: float = 0.004
     dilation: float = 0.15
     smoothing_m: float = 0.0008
@@ -153,6 +152,15 @@ class StsSimConfig:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"{name} must be > 0 or None (model's pad spring), got {v}")
+        g = self.membrane_shear_modulus
+        if g is not None:
+            if not g > 0:
+                raise ConfigError(f"membrane_shear_modulus must be > 0 Pa or None, got {g}")
+            if self.shear_stiffness is not None or self.twist_stiffness is not None:
+                raise ConfigError(
+                    "set either membrane_shear_modulus (the patch's stiffness follows its "
+                    "footprint) or shear_stiffness / twist_stiffness (fixed), not both"
+                )
         if self.camera_fovy_deg is not None and not 0 < self.camera_fovy_deg < 180:
             raise ConfigError(
                 f"camera_fovy_deg must be in (0, 180) deg or None (the model's), "
@@ -206,35 +214,36 @@ class StsSimConfig:
         - a finer ray grid, 48 x 28, counted only where the rays pass through the
           membrane (the wide view sees past its edge);
         - the stuck patch's shear and twist stiffness against the camera are the
-          membrane's own (:data:`MEMBRANE_SHEAR_STIFFNESS` 4500 N/m,
-          :data:`MEMBRANE_TWIST_STIFFNESS` 0.9 Nm/rad) instead of the pad joints'
-          springs: those are the whole finger's compliance in series, and the camera
-          sits in the housing and sees only the membrane's share (a third);
+          membrane's own, from the gel's shear modulus
+          (:data:`MEMBRANE_SHEAR_MODULUS` 0.17 MPa) and each frame's footprint
+          (Mindlin's bonded disc: about 4.5 kN/m at a 5 mm footprint and 10 kN/m at
+          the glass knob's 11 mm), instead of the pad joints' springs: those are the
+          whole finger's compliance in series, and the camera sits in the housing and
+          sees only the membrane's share;
         - the faint tactile scene out of focus (``tactile_scene_blur_px`` 4: its sharp
           housing edges would read as dots), so it is rendered at half resolution
           (:func:`sim.sts.scene_view.blurred_scale`).
 
-        The mechanics (pad springs, gel modulus) are unchanged. Measured on the
-        twin's tasks (``bench deformation --demos 5``, session 11): markers move a third
-        as far (p95 0.34-0.64 pitch in every task, the real band) and every reference
-        marker is tracked in contact (the narrow optics lose 6-34 %).
+        The mechanics the arm feels (pad springs, gel modulus) are unchanged: what was
+        off was the optics (a narrow camera magnifying the membrane's motion) and how
+        much of the finger's compliance the camera sees. Measured on the twin's tasks
+        (``bench deformation --demos 5``, session 12): the 95th-percentile marker motion
+        in contact is 0.35-0.58 pitch and the largest 0.66-0.89 (real footage
+        0.26-0.57 and at most 0.7; the narrow optics 0.8-2.2 and 1.9-4.5), every
+        reference marker is tracked in contact (the narrow optics lose 6-34 %), and
+        the tracked shear follows the true one (correlation x 0.88-0.96, y 0.99-1.00).
+        With a fixed 4.5 kN/m patch (session 11) the largest motion was 0.82-1.22
+        pitch: a door that stalls makes the scripted demonstrator pull with 6-7 N of
+        shear on the knob, and a fixed stiffness sized for a 5 mm footprint let the
+        knob's 11 mm patch slide 1.5 mm under it.
 
         Force sensing, measured with the 7 Nm/rad hinge and the 12-step scripted press
-        (session 11, after the marker detector split blobs of several touching dots at
-        their intensity peaks; before that a lost dot read as depth and F~z per newton
-        varied 0.5-1.55x with where a press sat on this wide-angle view): ``experiment
-        replay-fm --demos 20`` gives force-matched success 100 % and plain 0 % in every
-        task, a force-matched F~z error of 0.09-0.17 (the true force's 0.05-0.18), and
-        the calibration's R^2 x 0.992, y 0.994, normal 0.991, torque 0.965; the narrow
-        optics give 0.08-0.14 and normal R^2 0.995.
-
-        Still off: the largest marker motion in contact is up to 1.22 pitches (over 1
-        in three tasks) where real footage shows at most 0.7 (the narrow optics:
-        1.9-4.5). The scripted demonstrator pulls with 12-15 N while a door stalls,
-        1.5x its median, so the largest motion is about 2x the typical frame's 95th
-        percentile against 1.3-1.7x in the real clips. A stiffer gel for both normal and shear did not
-        close it (0.82-1.44 pitches at 60 kPa shear modulus, with the normal R^2 at
-        0.89; measured with the 6-step press and the earlier detector).
+        (session 12): ``experiment replay-fm --demos 20`` gives force-matched success
+        100 % and plain 0 % in every task, a force-matched F~z error of 0.08-0.16 (the
+        true force's 0.04-0.18), and the calibration's R^2 x 0.993, y 0.994, normal
+        0.991, torque 0.968; ``bench sensor`` R^2 normal 0.988, shear x 0.985, shear y
+        0.999, torque 0.974 (the shear readings leave out the pressing's
+        magnification about the camera axis: :mod:`backend.sts.wrench`).
 
         changes: further fields to set on top of the preset (e.g. ``seed``).
         """
@@ -247,8 +256,7 @@ class StsSimConfig:
             "ray_cols": 48,
             "ray_rows": 28,
             "rays_on_membrane_only": True,
-            "shear_stiffness": MEMBRANE_SHEAR_STIFFNESS,
-            "twist_stiffness": MEMBRANE_TWIST_STIFFNESS,
+            "membrane_shear_modulus": MEMBRANE_SHEAR_MODULUS,
             "tactile_scene_blur_px": 4.0,
         }
         preset.update(changes)

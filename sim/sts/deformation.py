@@ -148,7 +148,8 @@ class DeformationModel:
         config: StsSimConfig,
         stiffness: tuple[float, float],
     ):
-        """stiffness: (shear N/m, twist Nm/rad) of the stuck patch."""
+        """stiffness: (shear N/m, twist Nm/rad) of the stuck patch (with the config's
+        ``membrane_shear_modulus``, the least: see :meth:`patch_stiffness`)."""
         self.model = model
         self.stiffness = stiffness
         self.geo = geo
@@ -195,6 +196,35 @@ class DeformationModel:
         dist = np.maximum(np.sqrt(d2) - 0.5 * self.cell_step, 0.0)
         self.falloff = np.exp(-((dist / c.falloff_m) ** 2))
         self.thickness, self.lateral_travel, self.twist_travel = gel_bounds(model, geo)
+
+    def patch_stiffness(self, foot: np.ndarray, centre: np.ndarray) -> tuple[float, float]:
+        """(shear N/m, twist Nm/rad) of the stuck patch over footprint ``foot`` (R,) bool
+        about ``centre`` (2,) m.
+
+        Without ``membrane_shear_modulus`` in the config: :attr:`stiffness`, fixed. With
+        it (G, Poisson's ratio :data:`sim.sts.config.MEMBRANE_POISSON`): Mindlin's bonded
+        circular patch, shear ``8 G a / (2 - nu)`` with ``a`` the radius of a disc of the
+        footprint's area, twist ``16 G b^3 / 3`` with ``b`` that of a disc of its polar
+        moment about ``centre`` (a strip twists stiffer than a disc of its area), each
+        at least :attr:`stiffness` (the pad joints' springs: the membrane is in series
+        with the rest of the finger, so the camera never sees more than the pad's travel).
+        """
+        g = self.config.membrane_shear_modulus
+        if g is None or not foot.any():
+            return self.stiffness
+        from sim.sts.config import MEMBRANE_POISSON
+
+        cells = self.cells[foot, :2]
+        area = len(cells) * self.cell_area
+        a = np.sqrt(area / np.pi)
+        # each cell's own polar moment (a square's s^4 / 6) keeps one cell's above zero
+        polar = float(((cells - centre) ** 2).sum()) * self.cell_area + len(cells) * (
+            self.cell_area**2 / 6
+        )
+        b = (2 * polar / np.pi) ** 0.25
+        k_t = 8 * g * a / (2 - MEMBRANE_POISSON)
+        k_th = 16 * g * b**3 / 3
+        return max(float(k_t), self.stiffness[0]), max(float(k_th), self.stiffness[1])
 
     def gap(self, data: mujoco.MjData) -> np.ndarray:
         """(R,) m tool-z of the first non-robot surface along each ray; +inf for none."""
@@ -251,7 +281,7 @@ class DeformationModel:
             shear *= cap / mag
         if not foot.any():
             shear[:] = 0.0
-        k_t, k_th = self.stiffness
+        k_t, k_th = self.patch_stiffness(foot, centre)
         shift = shear / k_t
         travel = float(np.linalg.norm(shift))
         if travel > self.lateral_travel:  # the gel shears no further than the pad can

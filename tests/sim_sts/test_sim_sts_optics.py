@@ -14,8 +14,8 @@ from sim.configs import ConfigError
 from sim.start_pose import Q_SEED
 from sim.sts.config import (
     DEFAULT_STS_OPTICS,
-    MEMBRANE_SHEAR_STIFFNESS,
-    MEMBRANE_TWIST_STIFFNESS,
+    MEMBRANE_POISSON,
+    MEMBRANE_SHEAR_MODULUS,
     STS_OPTICS,
     STS_OPTICS_ENV,
     StsSimConfig,
@@ -39,6 +39,7 @@ TODAY = {
     "rays_on_membrane_only": False,
     "shear_stiffness": None,  # the pad joints' springs
     "twist_stiffness": None,
+    "membrane_shear_modulus": None,  # so fixed, not by footprint
     "tactile_scene_blur_px": 0.0,
 }
 #: px, the real sensor's dot pitch (DESIGN.md section 4), +-20 %
@@ -69,10 +70,9 @@ def test_the_preset_carries_every_optics_change():
     assert (c.dot_cols * c.dot_rows, c.dot_pitch_px, c.dot_radius_px) == (150, 8.6, 2.7)
     assert (c.ray_cols, c.ray_rows, c.camera_fovy_deg) == (48, 28, 53.0)
     assert c.rays_on_membrane_only and c.tactile_scene_blur_px == 4.0
-    assert (c.shear_stiffness, c.twist_stiffness) == (
-        MEMBRANE_SHEAR_STIFFNESS,
-        MEMBRANE_TWIST_STIFFNESS,
-    )
+    # the stuck patch's stiffness follows the footprint, from the gel's shear modulus
+    assert (c.shear_stiffness, c.twist_stiffness) == (None, None)
+    assert c.membrane_shear_modulus == MEMBRANE_SHEAR_MODULUS
     assert c.seed == 5 and sts_optics_config("real-matched", seed=5) == c
     # nothing else differs from the default (the mechanics stay as they are)
     changed = {
@@ -80,7 +80,8 @@ def test_the_preset_carries_every_optics_change():
         for f in dataclasses.fields(StsSimConfig)
         if getattr(c, f.name) != getattr(StsSimConfig(seed=5), f.name)
     }
-    assert changed == set(TODAY) - {"dot_rows"}  # 10 rows in both
+    # 10 rows in both; the patch's floor is the pad joints' springs in both
+    assert changed == set(TODAY) - {"dot_rows", "shear_stiffness", "twist_stiffness"}
 
 
 def test_an_unknown_preset_lists_the_valid_ones(monkeypatch):
@@ -165,3 +166,39 @@ def test_the_preset_sees_the_real_grid_and_moves_it_less(press, matched_bench):
     assert matched is not None and default is not None
     assert 0 < matched.disp_p95_px < default.disp_p95_px
     assert matched.disp_p95_pitch < default.disp_p95_pitch
+
+
+def _disc(model, radius_m):
+    return np.linalg.norm(model.cells[:, :2], axis=1) <= radius_m
+
+
+def test_a_wider_contact_shears_the_membrane_less_per_newton(matched_bench):
+    """With the gel's shear modulus the stuck patch is Mindlin's bonded disc: its shear
+    stiffness grows with the footprint's radius and its twist stiffness with the cube, so
+    the same pull moves the dots of a wide contact less; never softer than the whole pad
+    (the camera sees at most the pad's travel)."""
+    sensor = StsSimulator(matched_bench.model, None, StsSimConfig.matched_to_real(seed=3))
+    model = sensor.deformation_model
+    centre = np.zeros(2)
+    k5, t5 = model.patch_stiffness(_disc(model, 0.005), centre)
+    k10, t10 = model.patch_stiffness(_disc(model, 0.010), centre)
+    _, t12 = model.patch_stiffness(_disc(model, 0.012), centre)
+    mindlin = 8 * MEMBRANE_SHEAR_MODULUS * 0.005 / (2 - MEMBRANE_POISSON)
+    assert k5 == pytest.approx(mindlin, rel=0.1)
+    assert k10 / k5 == pytest.approx(2.0, rel=0.1)
+    assert t10 == pytest.approx(16 * MEMBRANE_SHEAR_MODULUS * 0.010**3 / 3, rel=0.15)
+    assert t12 / t10 == pytest.approx(1.2**3, rel=0.15)
+    assert t5 == model.stiffness[1]  # a 5 mm disc twists softer than the whole pad would
+    one_cell = np.zeros(len(model.cells), bool)
+    one_cell[np.argmin(np.linalg.norm(model.cells[:, :2], axis=1))] = True
+    pad = model.stiffness
+    assert model.patch_stiffness(one_cell, centre) == pad  # floored at the pad's springs
+    narrow = StsSimulator(matched_bench.model, None, StsSimConfig(seed=3)).deformation_model
+    assert narrow.patch_stiffness(_disc(narrow, 0.010), centre) == narrow.stiffness  # fixed
+
+
+def test_the_patch_stiffness_is_set_one_way_only():
+    with pytest.raises(ConfigError, match="either membrane_shear_modulus"):
+        StsSimConfig(membrane_shear_modulus=1e5, shear_stiffness=4000.0)
+    with pytest.raises(ConfigError, match="membrane_shear_modulus must be > 0"):
+        StsSimConfig(membrane_shear_modulus=0.0)
