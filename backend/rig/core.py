@@ -70,7 +70,7 @@ class RigCore:
         self.lease = lease
         self.hub = hub
         self.store = store
-        self.recorder = Recorder(store, self.period_s)
+        self.recorder = Recorder(store, self.period_s, backend.sts_sensor)
         self.images = images
         self.realtime = realtime
         self.fault: dict[str, Any] | None = None

@@ -215,11 +215,6 @@ class ProgramContext:
         labels, notes; start_joints/start_tool_pose default to the arm's now). The first
         step recorded is this period's."""
         begin_kwargs.setdefault("task", self._core.task)
-        sensor = self._core.robot.backend.sts_sensor()
-        if sensor is not None:  # a policy trained on two sensors' frames sees two sensors
-            settings = dict(begin_kwargs.get("settings") or {})
-            settings.setdefault("sts_optics", sensor)
-            begin_kwargs["settings"] = settings
         return self._core.recorder.begin(
             owner=f"program:{self.handle.name}", state=self._core.robot.state(), **begin_kwargs
         )

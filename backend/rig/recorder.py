@@ -13,6 +13,7 @@ store marks aborted when it is next opened.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,9 +56,17 @@ def pose7(pos: np.ndarray, quat: np.ndarray) -> list[float]:
 class Recorder:
     """Begin/record/finish/abort against one store. Rig thread only."""
 
-    def __init__(self, store: st.Store | None, period_s: float) -> None:
+    def __init__(
+        self,
+        store: st.Store | None,
+        period_s: float,
+        sts_sensor: Callable[[], str | None] = lambda: None,
+    ) -> None:
+        """sts_sensor: the simulated STS optics the frames are drawn with (the backend's
+        :meth:`~backend.rig.robot.RobotBackend.sts_sensor`; None for a physical one)."""
         self.store = store
         self.period_s = period_s
+        self.sts_sensor = sts_sensor
         self.open: OpenEpisode | None = None
         self.last_aborted: OpenEpisode | None = None  # the episode abort() ended last
 
@@ -70,7 +79,9 @@ class Recorder:
         self, *, owner: str, state: RobotState | None = None, **begin_kwargs: Any
     ) -> st.Episode:
         """``backend.store.begin_episode`` keywords (kind, task, seed, settings, ...);
-        start_joints and start_tool_pose default to ``state``'s (the arm now)."""
+        start_joints and start_tool_pose default to ``state``'s (the arm now); the
+        settings name the simulated STS optics (``sts_optics``), whoever starts the
+        episode: a policy trained on two sensors' frames would see two sensors."""
         if self.open is not None:
             raise RecordingError(
                 f"episode {self.open.id} is already recording (begun by {self.open.owner!r}); "
@@ -81,6 +92,11 @@ class Recorder:
                 begin_kwargs["start_joints"] = np.asarray(state.q, float).tolist()
             if begin_kwargs.get("start_tool_pose") is None:
                 begin_kwargs["start_tool_pose"] = pose7(state.tool_pos, state.tool_quat)
+        sensor = self.sts_sensor()
+        if sensor is not None:
+            settings = dict(begin_kwargs.get("settings") or {})
+            settings.setdefault("sts_optics", sensor)
+            begin_kwargs["settings"] = settings
         ep = st.begin_episode(self._store(), **begin_kwargs)
         self.open = OpenEpisode(ep.id, ep.kind, ep.task, owner)
         return ep

@@ -33,6 +33,14 @@ def test_a_twin_demo_records_its_optics_and_a_mixed_dataset_is_refused(
     rig = HeadlessRig(store=store)
     try:
         (demo,) = collect_demos(rig, "FlatHandleOpen", [0])
+        # an episode an API client records (not a program) names them too
+        from backend.rig import commands
+
+        started = commands.start_recording(
+            rig.core, "an-evaluator", kind="rollout", task="FlatHandleOpen"
+        )
+        rig.core.recorder.abort("test over")
+        assert st.get_episode(store, episode_id=started.id).settings == {"sts_optics": "narrow"}
     finally:
         rig.close()
     assert st.get_episode(store, episode_id=demo.episode_id).settings["sts_optics"] == "narrow"

@@ -35,6 +35,7 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     click(page, "Search (failed first)")
     wait_text(page, f"Episode {episode_id}", timeout=10)  # failed first: opened at once
     wait_text(page, "door not opened", timeout=5)
+    wait_text(page, "twin STS optics real-matched", timeout=5)  # which sensor drew it
     for title in ("F~", "tool position (m)", "action translation (m)", "mode and contact"):
         wait_text(page, title, timeout=5)
     slider = page.get_by_role("slider").filter(visible=True).first
