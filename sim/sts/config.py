@@ -227,8 +227,8 @@ class StsSimConfig:
         The mechanics the arm feels (pad springs, gel modulus) are unchanged: what was
         off was the optics (a narrow camera magnifying the membrane's motion) and how
         much of the finger's compliance the camera sees. Measured on the twin's tasks
-        (``bench deformation --demos 5``, session 12): the 95th-percentile marker motion
-        in contact is 0.35-0.58 pitch and the largest 0.66-0.89 (real footage
+        (``bench deformation --demos 20``, session 12): the 95th-percentile marker motion
+        in contact is 0.34-0.58 pitch and the largest 0.65-0.99 (real footage
         0.26-0.57 and at most 0.7; the narrow optics 0.8-2.2 and 1.9-4.5), every
         reference marker is tracked in contact (the narrow optics lose 6-34 %), and
         the tracked shear follows the true one (correlation x 0.88-0.96, y 0.99-1.00).
