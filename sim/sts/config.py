@@ -55,7 +55,8 @@ class StsSimConfig:
     (N/m) and ``twist_stiffness`` (Nm/rad) of the stuck patch, None = the pad
     joints' spring stiffness in the model; or ``membrane_shear_modulus`` (Pa): the
     stuck patch's stiffness then follows each frame's footprint (Mindlin), never below
-    the pad joints' springs (the camera sees at most the whole pad's travel); ``falloff_m`` width of the smooth decay
+    the pad joints' springs (the camera sees at most the whole pad's travel);
+    ``falloff_m`` width of the smooth decay
     of shear and twist outside the contact patch; ``dilation`` radial in-plane
     displacement per m of indentation; ``smoothing_m`` membrane smoothing of the
     indentation field (Gaussian sigma).

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sim.sts.config import StsSimConfig
+from sim.sts.config import MEMBRANE_POISSON, StsSimConfig
 from sim.sts.forces import PadWrench
 from sim.sts.geometry import SensorGeometry
 
@@ -212,8 +212,6 @@ class DeformationModel:
         g = self.config.membrane_shear_modulus
         if g is None or not foot.any():
             return self.stiffness
-        from sim.sts.config import MEMBRANE_POISSON
-
         cells = self.cells[foot, :2]
         area = len(cells) * self.cell_area
         a = np.sqrt(area / np.pi)
