@@ -117,6 +117,8 @@ class StsProcessor:
         self._contact = ContactFlag(
             self.config.contact_on_px, self.config.contact_off_px, self.config.contact_frames
         )
+        #: the point the shear's perspective correction magnifies about (None: off)
+        self._principal = self.config.principal_point
         self._tracker: MarkerTracker | None = None
         self._depth: SpacingDepth | None = None
         self._last_reference_count = 0
@@ -248,9 +250,7 @@ class StsProcessor:
             wrench, centre = np.zeros(4), ref.mean(axis=0)
         else:
             depth = self._depth.depth(markers, tree)
-            wrench, centre = compute_wrench(
-                ref, step.displacement, depth, self.config.principal_point
-            )
+            wrench, centre = compute_wrench(ref, step.displacement, depth, self._principal)
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
         contact = self._contact.update(mean_disp)
         return StsReading(
