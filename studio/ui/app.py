@@ -166,6 +166,7 @@ class UiApp:
         last_log = time.monotonic()
         while not self._stop.is_set():
             started = time.monotonic()
+            shown = self._ticked_seq
             try:
                 self.tick()
             except Exception:
@@ -180,10 +181,15 @@ class UiApp:
                     s["p95_ms"],
                     len(self.sessions),
                 )
-            # at most one tick per period; then the next as soon as the rig publishes a
-            # newer snapshot, and one period later at the latest (heartbeats, job views):
-            # a fixed 10 Hz would show a snapshot up to a period late (50 ms on average)
-            if self._stop.wait(max(0.0, started + PERIOD_S - time.monotonic())):
+            # at most one tick per period for new snapshots; then the next as soon as the
+            # rig publishes a newer snapshot, and one period later at the latest
+            # (heartbeats, job views): a fixed 10 Hz would show a snapshot up to a period
+            # late (50 ms on average). A heartbeat (no new snapshot) does not hold back
+            # the next snapshot: with a slowed replay (a snapshot every 400 ms at 0.25x)
+            # the contact cue came up to 100 ms late when it fell just after one
+            if self._ticked_seq != shown and self._stop.wait(
+                max(0.0, started + PERIOD_S - time.monotonic())
+            ):
                 break
             self.rig.hub.wait_newer(self._ticked_seq, timeout=PERIOD_S)
 
@@ -193,10 +199,10 @@ class UiApp:
         snap = self.rig.hub.latest
         if snap is None:
             return
+        self._ticked_seq = snap.seq  # first: a tick that fails still counts (no hot loop)
         sessions = list(self.sessions.values())
         for session in sessions:
             session.heartbeat()
-        self._ticked_seq = snap.seq
         with self.server.atomic():  # the 2-D views (images, cues, text) in a window ...
             self.live.tick(snap, self.tick_ms)
             for session in sessions:
