@@ -5,12 +5,15 @@ press-to-label latency is printed (run with -s to see it)."""
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import re
+import threading
 import time
 
 import pytest
 from ui_helpers import (
+    browser_at_operator_priority,
     choose,
     click,
     scripted_demo,
@@ -47,6 +50,28 @@ def watch_for_cue(page, timeout_s: float = 120.0) -> float:
     return page.wait_for_function(_CUE_SHOWN, polling=20, timeout=timeout_s * 1e3).json_value()
 
 
+def first_contact_published(rig) -> concurrent.futures.Future[float]:
+    """The wall time (s) at which the rig publishes its first snapshot of the replay
+    whose truth has the finger on the handle (a watcher thread on the snapshot hub)."""
+    done: concurrent.futures.Future[float] = concurrent.futures.Future()
+
+    def watch() -> None:
+        seq, deadline = -1, time.monotonic() + 120
+        while time.monotonic() < deadline:
+            snap = rig.hub.wait_newer(seq, timeout=1.0)
+            if snap is None:
+                continue
+            seq = snap.seq
+            rec = snap.recording or {}
+            if (snap.truth or {}).get("handle_contact") and rec.get("kind") == "replay":
+                done.set_result(snap.wall_time)
+                return
+        done.set_exception(TimeoutError("no contact snapshot in 120 s"))
+
+    threading.Thread(target=watch, daemon=True).start()
+    return done
+
+
 def correct_in_review(page, replay_id: int, switched: int, target: int, who: str) -> None:
     """In Review: open the replay, scrub to ``target`` and set the mode switch there."""
     tab(page, "Review")
@@ -72,29 +97,33 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     wait_text(page, "You hold control")
     raw = scripted_demo(page, store)
 
-    speed = rig.config.speed
-    rig.config = dataclasses.replace(rig.config, speed=1.0)  # the twin in real time ...
-    try:
-        tab(page, "Replay")
-        choose(page, "Replay speed (twin)", "0.25x")  # ... and the replay at a quarter
-        # the count-in stays at its default (3 s)
-        click(page, "Refresh list")
-        choose(page, "Raw demo", f"#{raw.id} ")
-        click(page, "Start replay")
-        wait_text(page, "count-in", timeout=30)
-        page.mouse.click(600, 650)  # focus the 3-D view (the floor), not a text field
-        # the operator watches the STS view and presses M when it shows contact
-        seen = watch_for_cue(page) / 1e3
-        page.wait_for_timeout(REACTION_MS)
-        pressed = time.time()
-        page.keyboard.press("m")
-        wait_text(page, "Press landed at step", timeout=30)
-        shot(page, "mode-switch-landed")
-        page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
-            visible=True
-        ).first.wait_for(timeout=120_000)
-    finally:
-        rig.config = dataclasses.replace(rig.config, speed=speed)
+    # the operator's browser at the normal priority (see the helper)
+    with browser_at_operator_priority() as raised:
+        assert raised, "found no Chromium process of this test's to run at normal priority"
+        speed = rig.config.speed
+        rig.config = dataclasses.replace(rig.config, speed=1.0)  # the twin in real time ...
+        try:
+            tab(page, "Replay")
+            choose(page, "Replay speed (twin)", "0.25x")  # ... and the replay at a quarter
+            # the count-in stays at its default (3 s)
+            click(page, "Refresh list")
+            choose(page, "Raw demo", f"#{raw.id} ")
+            click(page, "Start replay")
+            wait_text(page, "count-in", timeout=30)
+            page.mouse.click(600, 650)  # focus the 3-D view (the floor), not a text field
+            published = first_contact_published(rig)
+            # the operator watches the STS view and presses M when it shows contact
+            seen = watch_for_cue(page) / 1e3
+            page.wait_for_timeout(REACTION_MS)
+            pressed = time.time()
+            page.keyboard.press("m")
+            wait_text(page, "Press landed at step", timeout=30)
+            shot(page, "mode-switch-landed")
+            page.get_by_text(re.compile(r"Replay \d+: .* mode switch at step \d+")).filter(
+                visible=True
+            ).first.wait_for(timeout=120_000)
+        finally:
+            rig.config = dataclasses.replace(rig.config, speed=speed)
 
     replay = st.list_episodes(store, kind="replay", parent_id=raw.id, limit=1).items[0]
     steps = st.get_steps(store, episode_id=replay.id)
@@ -106,7 +135,8 @@ def test_mode_switch_at_a_quarter_speed_lands_on_the_true_first_contact(open_pag
     panel = session.panels["replay"]
     arrived, landed = panel.press_wall
     print(
-        f"\ncue shown in the page -> key press {1e3 * (pressed - seen):.0f} ms (reaction), "
+        f"\ncontact published -> cue shown in the page {1e3 * (seen - published.result(5)):.0f} ms, "
+        f"cue shown in the page -> key press {1e3 * (pressed - seen):.0f} ms (reaction), "
         f"key press -> studio {1e3 * (arrived - pressed):.0f} ms, "
         f"studio -> labelled step {panel.latency_ms:.0f} ms, total {1e3 * (landed - pressed):.0f} ms; "
         f"switch at step {switched}, true first contact at step {touched[0]}"

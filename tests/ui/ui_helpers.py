@@ -4,6 +4,7 @@ to what is visible)."""
 
 from __future__ import annotations
 
+import contextlib
 import re
 import time
 from collections.abc import Callable
@@ -161,3 +162,58 @@ def scripted_demo(page, store):
         timeout=120_000
     )
     return st.list_episodes(store, kind="raw", limit=1).items[0]
+
+
+def _descendants(pid: int) -> list[int]:
+    """The pids of every live process below ``pid`` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+        children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+@contextlib.contextmanager
+def browser_at_operator_priority():
+    """Run this test's Chromium at the normal CPU priority while the block runs.
+
+    The browser tests launch Chromium at idle priority (``chromium-niced``) so that its
+    software WebGL cannot starve the studio. An operator's browser runs at the normal
+    priority, though, and at idle priority any other busy process on these 2 cores holds
+    back the page's cue and key presses by hundreds of ms (measured: 460-570 ms from the
+    contact's snapshot to the cue showing beside one busy process, 70-150 ms quiet). A
+    test that times a person's reaction runs the browser as an operator's would."""
+    import os
+
+    pids = [p for p in _descendants(os.getpid()) if _is_chromium(p)]
+    changed = []
+    for pid in pids:
+        try:
+            if os.sched_getscheduler(pid) == os.SCHED_IDLE:
+                os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
+                changed.append(pid)
+        except OSError:  # gone, or not ours to change: leave it as it is
+            continue
+    try:
+        yield len(changed)
+    finally:
+        for pid in changed:
+            with contextlib.suppress(OSError):
+                os.sched_setscheduler(pid, os.SCHED_IDLE, os.sched_param(0))
+
+
+def _is_chromium(pid: int) -> bool:
+    try:
+        return "chrom" in Path(f"/proc/{pid}/comm").read_text()
+    except OSError:
+        return False
