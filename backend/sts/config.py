@@ -93,10 +93,17 @@ class StsConfig:
     # rectified camera's principal point (None: the image centre); see backend.sts.wrench.
     perspective_correction: bool = True
     principal_point_px: tuple[float, float] | None = None
-    # Contact flag hysteresis on the mean marker displacement (px).
+    # Contact flag hysteresis on the mean marker displacement (px) ...
     contact_on_px: float = 0.7
     contact_off_px: float = 0.25
     contact_frames: int = 4
+    # ... or on the largest patch displacement (px, backend.sts.tracker.
+    # patch_displacement; None: the mean alone). On after contact_patch_frames frames
+    # above contact_patch_on_px; off once both signals stay under their off levels for
+    # contact_frames frames.
+    contact_patch_on_px: float | None = 0.8
+    contact_patch_off_px: float = 0.4
+    contact_patch_frames: int = 2
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -134,12 +141,26 @@ class StsConfig:
                 f"contact_off_px ({self.contact_off_px}) must not exceed contact_on_px "
                 f"({self.contact_on_px})"
             )
+        if self.contact_patch_on_px is not None and not (
+            0.0 <= self.contact_patch_off_px <= self.contact_patch_on_px
+        ):
+            raise ConfigError(
+                f"need 0 <= contact_patch_off_px ({self.contact_patch_off_px}) <= "
+                f"contact_patch_on_px ({self.contact_patch_on_px}); or set "
+                "contact_patch_on_px to None for the mean-displacement flag alone"
+            )
         if self.neighbours < 1 or self.min_reference_markers <= self.neighbours:
             raise ConfigError(
                 f"need 1 <= neighbours < min_reference_markers, got {self.neighbours}, "
                 f"{self.min_reference_markers}"
             )
-        for name in ("reference_match_px", "track_radius_px", "contact_frames", "opening_px"):
+        for name in (
+            "reference_match_px",
+            "track_radius_px",
+            "contact_frames",
+            "contact_patch_frames",
+            "opening_px",
+        ):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("deadband_px", "outlier_std", "outlier_min_px"):

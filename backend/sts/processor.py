@@ -50,7 +50,7 @@ class StsReading:
     depth: (M,) dimensionless per-marker depth ``1 - d0 / d`` (>= depth_min).
     matched: (M,) bool, reference markers the tracker matched in this frame.
     wrench: (4,) unscaled F~ = (Fx px, Fy px, Fz depth, tau_z px).
-    contact: contact flag (hysteresis on the mean displacement).
+    contact: contact flag (hysteresis on the mean and the patch displacement).
     contact_centre: (2,) px, depth-weighted contact centre.
     has_reference: False while waiting for a reference frame.
     new_reference: True when this frame became the reference.
@@ -58,6 +58,8 @@ class StsReading:
     processing_ms: wall time of :meth:`StsProcessor.process` for this frame.
     pitch_px: the reference markers' dot pitch (median nearest-neighbour distance, px;
         0 without a reference).
+    patch_px: the largest patch displacement this frame (px, raw; see
+        :func:`backend.sts.tracker.patch_displacement`), the contact flag's fast signal.
     """
 
     markers: np.ndarray
@@ -74,6 +76,7 @@ class StsReading:
     deadband_reset: bool
     processing_ms: float
     pitch_px: float = 0.0
+    patch_px: float = 0.0
 
     @property
     def n_markers(self) -> int:
@@ -115,7 +118,12 @@ class StsProcessor:
         self.config = config or StsConfig()
         self.detector = MarkerDetector(self.config)
         self._contact = ContactFlag(
-            self.config.contact_on_px, self.config.contact_off_px, self.config.contact_frames
+            self.config.contact_on_px,
+            self.config.contact_off_px,
+            self.config.contact_frames,
+            self.config.contact_patch_on_px,
+            self.config.contact_patch_off_px,
+            self.config.contact_patch_frames,
         )
         #: the point the shear's perspective correction magnifies about (None: off)
         self._principal = self.config.principal_point
@@ -252,7 +260,7 @@ class StsProcessor:
             depth = self._depth.depth(markers, tree)
             wrench, centre = compute_wrench(ref, step.displacement, depth, self._principal)
         mean_disp = float(np.linalg.norm(step.displacement, axis=1).mean())
-        contact = self._contact.update(mean_disp)
+        contact = self._contact.update(mean_disp, step.patch_px)
         return StsReading(
             markers=markers,
             reference=ref.copy(),
@@ -268,6 +276,7 @@ class StsProcessor:
             deadband_reset=step.deadband_reset,
             processing_ms=(time.perf_counter() - t0) * 1e3,
             pitch_px=self._pitch,
+            patch_px=step.patch_px,
         )
 
     def _empty(self, markers: np.ndarray, t0: float) -> StsReading:

@@ -23,12 +23,43 @@ class TrackStep:
     deadband_reset: True when the frame was within the dead-band and the
         tracker snapped back to the reference (displacement exactly zero).
     outliers: number of markers replaced by their neighbours' mean.
+    patch_px: the largest displacement of a patch of markers this frame (px; see
+        :func:`patch_displacement`), raw: before the dead-band, the tracking window
+        and the low-pass. The contact flag's fast signal.
     """
 
     displacement: np.ndarray
     matched: np.ndarray
     deadband_reset: bool
     outliers: int
+    patch_px: float = 0.0
+
+
+def patch_displacement(raw: np.ndarray, hit: np.ndarray, patches: np.ndarray) -> float:
+    """The largest coherent displacement of a patch of markers (px).
+
+    raw: (M, 2) px displacement of each reference marker's detection (rows where
+    ``hit`` is False are ignored); patches: (M, P) indices, each marker and its
+    reference neighbours. Per patch, the component-wise median of its matched
+    members' displacements (a patch needs at least half its members matched); the
+    result is the largest median's length. A press moves a patch of dots together,
+    while a dot's own detection noise or a lone misdetection does not survive the
+    median: at the first touch a single frame shows it, where the mean over the whole
+    membrane (which the press barely moves) takes several.
+    """
+    if not hit.any():
+        return 0.0
+    vals = np.where(hit[:, None], raw, np.inf)[patches]  # (M, P, 2); unmatched sort last
+    n = hit[patches].sum(axis=1)
+    vals.sort(axis=1)
+    k = np.maximum(n, 1)
+    lo = np.take_along_axis(vals, ((k - 1) // 2)[:, None, None].repeat(2, axis=2), axis=1)
+    hi = np.take_along_axis(vals, (k // 2)[:, None, None].repeat(2, axis=2), axis=1)
+    med = 0.5 * (lo[:, 0] + hi[:, 0])
+    ok = n * 2 >= patches.shape[1]
+    if not ok.any():
+        return 0.0
+    return float(np.sqrt(np.einsum("ij,ij->i", med[ok], med[ok])).max())
 
 
 def _nearest_unique(tree: cKDTree, query: np.ndarray, radius: float) -> np.ndarray:
@@ -72,6 +103,7 @@ class MarkerTracker:
         k = min(config.neighbours, m - 1)
         _, idx = cKDTree(self.reference).query(self.reference, k=k + 1)
         self.neighbours = np.asarray(idx, dtype=np.intp).reshape(m, k + 1)[:, 1:]
+        self.patches = np.concatenate([np.arange(m)[:, None], self.neighbours], axis=1)
         self.tracked = self.reference.copy()
         self.filtered = np.zeros_like(self.reference)
 
@@ -98,12 +130,15 @@ class MarkerTracker:
         tree = tree if tree is not None else cKDTree(detections)
         to_ref = _nearest_unique(tree, ref, cfg.reference_match_px)
         hit = to_ref >= 0
+        raw = np.zeros_like(ref)
+        raw[hit] = detections[to_ref[hit]] - ref[hit]
+        patch = patch_displacement(raw, hit, self.patches)
         if hit.sum() * 2 >= m:
-            delta = detections[to_ref[hit]] - ref[hit]
+            delta = raw[hit]
             if float(np.sqrt(np.einsum("ij,ij->", delta, delta))) < cfg.deadband_px:
                 self.tracked = ref.copy()
                 self.filtered = np.zeros_like(ref)
-                return TrackStep(self.filtered.copy(), hit, True, 0)
+                return TrackStep(self.filtered.copy(), hit, True, 0, patch)
 
         to_det = _nearest_unique(tree, self.tracked, cfg.track_radius_px)
         matched = to_det >= 0
@@ -121,4 +156,4 @@ class MarkerTracker:
 
         a = cfg.lowpass_new
         self.filtered = a * disp + (1.0 - a) * self.filtered
-        return TrackStep(self.filtered.copy(), matched, False, n_out)
+        return TrackStep(self.filtered.copy(), matched, False, n_out, patch)

@@ -95,28 +95,58 @@ def compute_wrench(
 
 
 class ContactFlag:
-    """Hysteresis on the mean marker displacement magnitude (px).
+    """Hysteresis on the mean marker displacement magnitude (px), and optionally on the
+    largest patch displacement (px, :func:`backend.sts.tracker.patch_displacement`).
 
-    On after ``frames`` consecutive frames above ``on_px``; off after
-    ``frames`` consecutive frames below ``off_px``.
+    On after ``frames`` consecutive frames with the mean above ``on_px``, or after
+    ``patch_frames`` consecutive frames with the patch displacement above
+    ``patch_on_px`` (None: no patch signal); off after ``frames`` consecutive frames
+    with the mean below ``off_px`` and the patch displacement below ``patch_off_px``.
+
+    The mean alone (DESIGN.md section 5) comes late at a light first touch: on the
+    twin's real-matched optics a 2-3 N touch moves the dots 0.4-0.55 px on average over
+    the membrane and the flag came 6-9 frames after it; the patch of dots under the
+    touch moves 1-4 px in its first frame.
     """
 
-    def __init__(self, on_px: float, off_px: float, frames: int):
+    def __init__(
+        self,
+        on_px: float,
+        off_px: float,
+        frames: int,
+        patch_on_px: float | None = None,
+        patch_off_px: float = 0.0,
+        patch_frames: int = 2,
+    ):
         self.on_px = on_px
         self.off_px = off_px
         self.frames = frames
+        self.patch_on_px = patch_on_px
+        self.patch_off_px = patch_off_px
+        self.patch_frames = patch_frames
         self.reset()
 
     def reset(self) -> None:
         self.active = False
         self._run = 0
+        self._patch_run = 0
 
-    def update(self, mean_displacement_px: float) -> bool:
+    def update(self, mean_displacement_px: float, patch_px: float = 0.0) -> bool:
+        patch_on = self.patch_on_px
         if self.active:
-            self._run = self._run + 1 if mean_displacement_px < self.off_px else 0
+            quiet = mean_displacement_px < self.off_px and (
+                patch_on is None or patch_px < self.patch_off_px
+            )
+            self._run = self._run + 1 if quiet else 0
+            if self._run >= self.frames:
+                self.active, self._run, self._patch_run = False, 0, 0
         else:
             self._run = self._run + 1 if mean_displacement_px > self.on_px else 0
-        if self._run >= self.frames:
-            self.active = not self.active
-            self._run = 0
+            self._patch_run = (
+                self._patch_run + 1 if patch_on is not None and patch_px > patch_on else 0
+            )
+            if self._run >= self.frames or (
+                patch_on is not None and self._patch_run >= self.patch_frames
+            ):
+                self.active, self._run, self._patch_run = True, 0, 0
         return self.active

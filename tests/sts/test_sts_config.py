@@ -24,6 +24,8 @@ def test_json_round_trip_keeps_every_field_including_the_homography():
     back = StsConfig.from_json(cfg.to_json())
     assert back == cfg
     assert np.allclose(np.array(back.homography), h)
+    mean_only = StsConfig(contact_patch_on_px=None)  # the mean-displacement flag alone
+    assert StsConfig.from_json(mean_only.to_json()) == mean_only
 
 
 @pytest.mark.parametrize(
@@ -33,6 +35,8 @@ def test_json_round_trip_keeps_every_field_including_the_homography():
         ({"homography": [[1, 0], [0, 1]]}, "3x3"),
         ({"homography": [[0, 0, 0], [0, 0, 0], [0, 0, 1]]}, "singular"),
         ({"contact_off_px": 2.0}, "contact_off_px"),
+        ({"contact_patch_off_px": 2.0}, "contact_patch_on_px to None"),
+        ({"contact_patch_frames": 0}, "contact_patch_frames"),
         ({"border_px": 60}, "border_px"),
         ({"min_area_px": 50, "max_area_px": 10}, "min_area_px"),
     ],

@@ -55,6 +55,33 @@ def test_stronger_indentation_raises_fz_monotonically_and_turns_contact_on(senso
     assert not rest[-1].contact and np.array_equal(rest[-1].wrench, np.zeros(4))
 
 
+def test_a_light_touch_under_a_small_patch_turns_contact_on_in_its_second_frame(sensor):
+    """The mean over the membrane stays in the dead-band at a light, small touch (F~ is
+    zero); the patch of dots under it moves together, and the flag says so in the
+    second frame, where the mean-displacement flag alone never does."""
+    touch = sensor.tactile(
+        indent(sensor.grid(), np.add(sensor.centre, (30.0, 10.0)), 20.0, 0.2, sensor.principal)
+    )
+    both = StsProcessor(reference=sensor.tactile())
+    mean_only = StsProcessor(StsConfig(contact_patch_on_px=None), reference=sensor.tactile())
+    seen = [both.process(touch) for _ in range(6)]
+    assert all(np.array_equal(r.wrench, np.zeros(4)) for r in seen)
+    assert [r.contact for r in seen] == [False] + [True] * 5
+    assert not any(mean_only.process(touch).contact for _ in range(6))
+    # lifted: off after the off-hysteresis (contact_frames quiet frames)
+    after = [both.process(sensor.tactile()).contact for _ in range(5)]
+    assert after == [True, True, True, False, False]
+
+
+def test_no_contact_at_rest_on_a_noisier_real_like_recording(real_sensor):
+    from backend.sts.config import PRESETS
+
+    proc = StsProcessor(PRESETS["real"], reference=real_sensor.tactile())
+    readings = [proc.process(real_sensor.tactile()) for _ in range(40)]
+    assert not any(r.contact for r in readings)
+    assert max(r.patch_px for r in readings) < 0.5 * PRESETS["real"].contact_patch_off_px
+
+
 @pytest.mark.parametrize(("dx", "dy"), [(3.0, 0.0), (-3.0, 0.0), (0.0, 3.0), (0.0, -3.0)])
 def test_shear_moves_its_own_axis_with_the_right_sign(sensor, dx, dy):
     proc = StsProcessor(reference=sensor.tactile())

@@ -6,7 +6,7 @@ import numpy as np
 
 from backend.sts.config import StsConfig
 from backend.sts.depth import SpacingDepth
-from backend.sts.tracker import MarkerTracker
+from backend.sts.tracker import MarkerTracker, patch_displacement
 
 
 def grid(cols=20, rows=10, pitch=10.0):
@@ -23,6 +23,24 @@ def test_a_glitching_marker_is_replaced_by_its_neighbours_mean():
     assert not step.deadband_reset and step.outliers >= 1
     assert np.allclose(step.displacement[57], [3.0, 0.0], atol=1e-9)
     assert np.allclose(np.delete(step.displacement, 57, axis=0), [3.0, 0.0])
+
+
+def test_the_patch_signal_sees_a_patch_moving_together_but_not_a_lone_glitch():
+    ref = grid()
+    tracker = MarkerTracker(ref, StsConfig())
+    glitch = ref.copy()
+    glitch[57] += np.array([0.0, 4.0])  # one dot misdetected 4 px away
+    assert tracker.step(glitch).patch_px == 0.0  # (and the frame is in the dead-band)
+    touch = ref.copy()
+    under = np.linalg.norm(ref - ref[57], axis=1) < 25.0  # the dots under a small touch
+    touch[under] += np.array([1.5, -0.5])
+    step = MarkerTracker(ref, StsConfig()).step(touch)
+    assert step.deadband_reset  # too little motion over the membrane for F~ ...
+    assert abs(step.patch_px - np.hypot(1.5, 0.5)) < 1e-9  # ... but the patch moved
+    # a patch with fewer than half its members matched does not count
+    hit = np.zeros(len(ref), dtype=bool)
+    hit[57] = True
+    assert patch_displacement(touch - ref, hit, tracker.patches) == 0.0
 
 
 def test_unseen_markers_follow_their_neighbours_and_low_pass_blends_new_and_old():

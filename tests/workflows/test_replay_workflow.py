@@ -50,10 +50,16 @@ def test_replay_starts_at_the_raw_demo_start_joints_and_the_switch_lands_on_its_
     assert steps[10].wrench is None and steps[12].wrench is not None
 
 
-def test_first_contact_labels_come_from_the_raw_demo(store, raw_demos):
-    raw = RawDemo.from_store(store, raw_demos["GlassKnobClose"].episode_id)
+@pytest.mark.parametrize("task", ["GlassKnobOpen", "GlassKnobClose"])
+def test_first_contact_labels_come_from_the_raw_demo_at_its_touch(store, raw_demos, task):
+    raw = RawDemo.from_store(store, raw_demos[task].episode_id)
     k = switch_step_for("first_contact", raw)
     assert k is not None and raw.contact[k] and not raw.contact[:k].any()
+    # the STS flag (no truth in it) comes at most a step after the twin's true first touch,
+    # as the paper's demonstrators pressed (within 0.1 s): the first-contact label with it
+    steps = st.get_steps(store, episode_id=raw.episode_id)
+    touched = next(s.index for s in steps if (s.ground_truth or {}).get("contact"))
+    assert 0 <= k - touched <= 1, (k, touched)
 
 
 @pytest.mark.parametrize("task", ["GlassKnobOpen", "GlassKnobClose"])
