@@ -49,17 +49,18 @@ def patch_displacement(raw: np.ndarray, hit: np.ndarray, patches: np.ndarray) ->
     """
     if not hit.any():
         return 0.0
-    vals = np.where(hit[:, None], raw, np.inf)[patches]  # (M, P, 2); unmatched sort last
-    n = hit[patches].sum(axis=1)
+    member = hit[patches]
+    vals = raw[patches]  # (M, P, 2)
+    vals[~member] = np.inf  # unmatched members sort last
+    n = member.sum(axis=1)
     vals.sort(axis=1)
-    k = np.maximum(n, 1)
-    lo = np.take_along_axis(vals, ((k - 1) // 2)[:, None, None].repeat(2, axis=2), axis=1)
-    hi = np.take_along_axis(vals, (k // 2)[:, None, None].repeat(2, axis=2), axis=1)
-    med = 0.5 * (lo[:, 0] + hi[:, 0])
     ok = n * 2 >= patches.shape[1]
     if not ok.any():
         return 0.0
-    return float(np.sqrt(np.einsum("ij,ij->i", med[ok], med[ok])).max())
+    vals, k = vals[ok], n[ok]
+    rows = np.arange(len(vals))
+    med = 0.5 * (vals[rows, (k - 1) // 2] + vals[rows, k // 2])
+    return float(np.hypot(med[:, 0], med[:, 1]).max())
 
 
 def _nearest_unique(tree: cKDTree, query: np.ndarray, radius: float) -> np.ndarray:
