@@ -12,6 +12,10 @@ episode recorded). Over each demo's contact frames (the processor's contact flag
 - ``shear_corr``: the correlation over contact steps of F~x and F~y with the true
   shear force on the membrane (tool x and y, the twin's ground truth recorded with each
   step), i.e. how well the tracked markers follow what the finger feels;
+- ``flag_lag``: steps from the twin's true first touch (ground truth) to the first
+  frame the contact flag is on (None when either never comes), and ``flag_early``: the
+  frames flagged before that touch, i.e. how soon the STS alone says contact (what a
+  ``first_contact`` replay label follows);
 - ``true_p95_pitch``, ``true_max_pitch``: the same two displacement figures from the
   simulator's own dot positions in those frames, so a tracker that misreads (dots
   jumping past its window take their neighbours' identities) shows as a gap between
@@ -106,6 +110,12 @@ def episode_deformation(
                 true_contact.append(moved[k])
     markers = max((len(r.reference) for _, r in rows if r.has_reference), default=0)
     out: dict[str, Any] = {"tactile_frames": len(rows), "contact_frames": len(contact)}
+    touched = next((s.index for s, _ in rows if (s.ground_truth or {}).get("contact")), None)
+    flagged = next((s.index for s, r in rows if r.contact), None)
+    out["flag_lag"] = None if touched is None or flagged is None else flagged - touched
+    out["flag_early"] = (
+        0 if touched is None else sum(1 for s, r in rows if r.contact and s.index < touched)
+    )
     out["markers"] = markers
     if not contact:
         return {**out, "pitch_px": None, "p95_pitch": None, "max_pitch": None}
@@ -128,6 +138,11 @@ def episode_deformation(
 def _span(values: list[float | None]) -> list[float] | None:
     vals = [v for v in values if v is not None]
     return [float(min(vals)), float(max(vals))] if vals else None
+
+
+def _median(values: list[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(np.median(vals)) if vals else None
 
 
 def _mean(values: list[float | None]) -> float | None:
@@ -218,6 +233,9 @@ def measure(cfg: BenchDeformationConfig, scratch: Path) -> dict[str, Any]:
                 "true_p95_pitch": _span([d.get("true_p95_pitch") for d in demos]),
                 "true_max_pitch": _span([d.get("true_max_pitch") for d in demos]),
                 "unmatched": _span([d.get("unmatched") for d in demos]),
+                "flag_lag": _span([d.get("flag_lag") for d in demos]),
+                "flag_lag_median": _median([d.get("flag_lag") for d in demos]),
+                "flag_early": sum(d.get("flag_early", 0) for d in demos),
                 "shear_corr": [
                     _mean([(d.get("shear_corr") or [None, None])[i] for d in demos])
                     for i in range(2)
@@ -245,7 +263,8 @@ def _table(result: dict[str, Any]) -> str:
         f"STS optics {result['sts_optics']!r}, {result['demos']} scripted demos per task "
         f"from seed {result['seed']} (ranges over demos; * outside the real sensor's band)",
         f"{'task':<16}{'markers':>9}{'pitch px':>11}{'p95 pitch':>12}{'max pitch':>12}"
-        f"{'unmatched':>12}{'shear corr x/y':>16}{'true p95 / max':>24}",
+        f"{'unmatched':>12}{'shear corr x/y':>16}{'true p95 / max':>24}"
+        f"{'flag lag':>10}",
     ]
     for task, row in result["tasks"].items():
         band = row["in_band"]
@@ -262,6 +281,12 @@ def _table(result: dict[str, Any]) -> str:
             f"{mark('p95_pitch', _fmt(row['p95_pitch'], '.2f')):>12}"
             f"{mark('max_pitch', _fmt(row['max_pitch'], '.2f')):>12}{um:>12}{corr:>16}"
             f"{_fmt(row['true_p95_pitch'], '.2f') + ' / ' + _fmt(row['true_max_pitch'], '.2f'):>24}"
+            f"{_fmt(row['flag_lag'], '.0f'):>10}"
+            + (
+                f"  ({row['flag_early']} frames flagged before the touch)"
+                if row["flag_early"]
+                else ""
+            )
             + (f"  ({row['failed']} demos failed)" if row["failed"] else "")
         )
     lines.append(
@@ -271,7 +296,8 @@ def _table(result: dict[str, Any]) -> str:
     )
     lines.append(
         f"bands: p95 {P95_BAND[0]}-{P95_BAND[1]} pitch, largest <= {MAX_PITCH} pitch, "
-        f"markers and pitch within {COUNT_TOLERANCE:.0%} of the real sensor's"
+        f"markers and pitch within {COUNT_TOLERANCE:.0%} of the real sensor's; flag lag: "
+        "steps from the true first touch to the STS contact flag"
     )
     lines.append(f"wall {result['wall_s']:.0f} s")
     return "\n".join(lines)

@@ -45,6 +45,8 @@ def test_a_demo_per_optics_gives_the_real_sensors_figures_beside_the_twins(
     # beside them, the simulator's own dot motion in the same frames
     assert row["true_p95_pitch"][0] > 0.1 and row["true_max_pitch"][0] >= row["true_p95_pitch"][0]
     assert row["shear_corr"][0] > 0.8 and row["shear_corr"][1] > 0.8
+    # the STS contact flag comes within a step of the true first touch, never before it
+    assert 0 <= row["flag_lag"][0] <= row["flag_lag"][1] <= 1 and row["flag_early"] == 0
     # 200 markers is more than 20 % over the real sensor's 135-139; 150 is within it
     assert row["in_band"]["markers"] is (markers == 150)
     assert not (tmp_path / "bench").exists() or not any((tmp_path / "bench").iterdir())
