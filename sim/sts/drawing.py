@@ -38,6 +38,10 @@ class FrameDrawer:
         self.tint = np.empty((h, w, 3), np.float32)
         self.tint[:] = np.asarray(c.visual_tint, np.float32) * c.visual_tint_alpha
         self._mask = np.zeros((h, w), np.uint8)
+        # the last coverage drawn, keyed by its discs in cv2's fixed point: dots that
+        # have not moved (a still finger, a free membrane) draw the same mask again
+        self._drawn: tuple[bytes, np.ndarray] | None = None
+        self._weights: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         rng = np.random.default_rng(c.seed)
         self._noise = rng.normal(0.0, c.noise, (NOISE_TABLES, h, w, 3)).astype(np.float32)
         self._rng = rng
@@ -48,9 +52,11 @@ class FrameDrawer:
         self._rng = np.random.default_rng([self.config.seed, int(seed)])
 
     def coverage(self, dots_px: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
-        """(H, W) float32 anti-aliased coverage in [0, 1] of discs at (N, 2) px, radii (N,)."""
+        """(H, W) float32 anti-aliased coverage in [0, 1] of discs at (N, 2) px, radii (N,).
+
+        The array is read-only: the same discs as last time (to cv2's 1/16 px) give the
+        same array back without drawing them again."""
         mask = self._mask
-        mask[:] = 0
         scale = float(1 << SHIFT)
         h, w = mask.shape
         xy = np.asarray(dots_px, float).reshape(-1, 2)
@@ -61,11 +67,32 @@ class FrameDrawer:
         seen &= (xy[:, 0] > -r) & (xy[:, 0] < w - 1 + r) & (xy[:, 1] > -r) & (xy[:, 1] < h - 1 + r)
         xy, r = xy[seen], np.minimum(r[seen], float(max(h, w)))
         # cv2 puts integer coordinates at pixel centres, as our pixel convention does
-        centres = np.rint(xy * scale).astype(np.int64).tolist()
-        radii = np.rint(r * scale).astype(np.int64).tolist()
-        for (x, y), r in zip(centres, radii, strict=True):
-            cv2.circle(mask, (x, y), r, 255, -1, cv2.LINE_AA, SHIFT)
-        return cv2.multiply(mask, 1.0 / 255.0, dtype=cv2.CV_32F)
+        discs = np.empty((len(r), 3), np.int64)
+        np.rint(xy * scale, out=discs[:, :2], casting="unsafe")
+        np.rint(r * scale, out=discs[:, 2], casting="unsafe")
+        key = discs.tobytes()
+        if self._drawn is not None and self._drawn[0] == key:
+            return self._drawn[1]
+        mask[:] = 0
+        for x, y, rr in discs.tolist():
+            cv2.circle(mask, (x, y), rr, 255, -1, cv2.LINE_AA, SHIFT)
+        cov = cv2.multiply(mask, 1.0 / 255.0, dtype=cv2.CV_32F)
+        cov.setflags(write=False)
+        self._drawn = (key, cov)
+        self._weights.clear()
+        return cov
+
+    def _blend_weights(
+        self, dots_px: np.ndarray, radius_px: np.ndarray, alpha: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The dot colour's weight (coverage times ``alpha``) and the background's, per
+        pixel; kept with the coverage they come from."""
+        cov = self.coverage(dots_px, radius_px)
+        pair = self._weights.get(alpha)
+        if pair is None:
+            dot = cov if alpha == 1.0 else cov * np.float32(alpha)
+            pair = self._weights[alpha] = (dot, 1.0 - dot)
+        return pair
 
     def _finish(self, img: np.ndarray) -> np.ndarray:
         c = self.config
@@ -96,8 +123,8 @@ class FrameDrawer:
         alpha = c.tactile_scene_alpha
         if scene is not None and alpha > 0:
             base = cv2.scaleAdd(scene.astype(np.float32), alpha, base)
-        cov = self.coverage(dots_px, radius_px)
-        img = cv2.blendLinear(self.dot_image, base, cov, 1.0 - cov)
+        dot, back = self._blend_weights(dots_px, radius_px, 1.0)
+        img = cv2.blendLinear(self.dot_image, base, dot, back)
         return self._finish(img)
 
     def visual(self, scene: np.ndarray, dots_px: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
@@ -105,6 +132,6 @@ class FrameDrawer:
         c = self.config
         img = cv2.scaleAdd(scene.astype(np.float32), 1.0 - c.visual_tint_alpha, self.tint)
         if c.visual_dot_alpha > 0:
-            cov = self.coverage(dots_px, radius_px) * c.visual_dot_alpha
-            img = cv2.blendLinear(self.dot_image, img, cov, 1.0 - cov)
+            dot, back = self._blend_weights(dots_px, radius_px, c.visual_dot_alpha)
+            img = cv2.blendLinear(self.dot_image, img, dot, back)
         return self._finish(img)

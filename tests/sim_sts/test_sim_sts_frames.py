@@ -130,3 +130,36 @@ def test_bad_mode_and_config_are_refused_with_the_valid_choices(press):
     assert no_gl.render(press.bench.data, "tactile").shape == (120, 212, 3)
     with pytest.raises(ConfigError, match="renderer"):
         no_gl.render(press.bench.data, "visual")
+
+
+def test_dots_that_did_not_move_are_not_drawn_again_and_moved_ones_are():
+    """The coverage mask is kept while the discs are the same to cv2's 1/16 px: a still
+    finger's frames cost no redraw, and a dot that moved is drawn where it now is."""
+    from sim.sts.drawing import FrameDrawer
+
+    cfg = StsSimConfig.matched_to_real()
+    drawer, fresh = FrameDrawer(cfg), FrameDrawer(cfg)
+    rng = np.random.default_rng(3)
+    dots = rng.uniform([10, 10], [200, 110], (150, 2))
+    radii = np.full(150, 2.7)
+    first = drawer.coverage(dots, radii)
+    assert drawer.coverage(dots.copy(), radii.copy()) is first  # same discs: no redraw
+    assert not first.flags.writeable  # a caller cannot spoil the kept mask
+    moved = dots.copy()
+    moved[7] += (1 / 16, 0)  # one dot, by cv2's smallest step
+    again = drawer.coverage(moved, radii)
+    assert again is not first
+    assert np.array_equal(again, fresh.coverage(moved, radii))
+    assert not np.array_equal(again, first)
+    # whole frames come out as a drawer that draws every time makes them
+    for mode in ("tactile", "visual"):
+        drawer.reseed(1)
+        fresh.reseed(1)
+        scene = np.full((cfg.height, cfg.width, 3), 90, np.uint8)
+        for d in (dots, dots, moved, moved, dots):
+            fresh._drawn = None  # forget: draw from scratch
+            if mode == "tactile":
+                a, b = drawer.tactile(d, radii, scene), fresh.tactile(d, radii, scene)
+            else:
+                a, b = drawer.visual(scene, d, radii), fresh.visual(scene, d, radii)
+            assert np.array_equal(a, b)
