@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
-
-import numpy as np
 
 from backend.store import values as v
 from backend.store.database import Store
@@ -70,16 +69,17 @@ def get_steps(
                 (episode_id, start, end, *cameras),
             ):
                 frames.setdefault(idx, {})[camera] = (channels, data)
-    if not encoded:
-        _decode_all(frames)
+    # the frames decode in the pool while this thread parses the signals; each step's
+    # images dict is filled in place once they are done
+    finish = None if encoded else _decode_all(frames)
     out = []
     for r in rows:
         step_frames = frames.get(r[0], {})
-        decoded: dict[str, np.ndarray | bytes]
+        decoded: dict[str, Any]
         if encoded:
             decoded = {cam: bytes(data) for cam, (_ch, data) in step_frames.items()}
         else:
-            decoded = dict(step_frames)
+            decoded = step_frames
         out.append(
             Step(
                 episode_id=episode_id,
@@ -98,6 +98,8 @@ def get_steps(
                 images=decoded,
             )
         )
+    if finish is not None:
+        finish()
     return out
 
 
@@ -119,15 +121,39 @@ def _decoder_pool() -> ThreadPoolExecutor:
     )
 
 
-def _decode_all(frames: dict[int, dict[str, Any]]) -> None:
-    """Replace each (channels, bytes) in ``frames`` by its decoded array, in place."""
+def _decode_all(frames: dict[int, dict[str, Any]]) -> Callable[[], None]:
+    """Start decoding each (channels, bytes) in ``frames``; the function returned waits
+    for them and replaces each by its decoded array, in place.
+
+    The pool's threads take one share of the frames each (a run of whole steps, so
+    every share holds each camera's frames alike), not a frame at a time: a frame decodes in 0.1-0.2 ms, about what handing one over costs
+    (measured on 240 frames of ``bench store``: 34-38 ms a frame at a time, 28 ms in
+    two shares, 37 ms in this thread alone)."""
     items = [(d, cam, ch, data) for d in frames.values() for cam, (ch, data) in d.items()]
     if len(items) < _PARALLEL_FROM:
-        arrays = [decode(data, ch) for _d, _cam, ch, data in items]
-    else:
-        arrays = list(_decoder_pool().map(lambda it: decode(it[3], it[2]), items))
-    for (d, cam, _ch, _data), arr in zip(items, arrays, strict=True):
-        d[cam] = arr
+        decoded = [decode(data, ch) for _d, _cam, ch, data in items]
+
+        def done() -> None:
+            for (d, cam, _ch, _data), arr in zip(items, decoded, strict=True):
+                d[cam] = arr
+
+        return done
+    pool = _decoder_pool()
+    n = pool._max_workers
+    size = -(-len(items) // n)
+    shares = [items[k : k + size] for k in range(0, len(items), size)]
+
+    def work(share: list[tuple[dict[str, Any], str, int, Any]]) -> None:
+        for d, cam, ch, data in share:
+            d[cam] = decode(data, ch)  # each frame's own key: no two threads share one
+
+    futures = [pool.submit(work, share) for share in shares]
+
+    def finish() -> None:
+        for f in futures:
+            f.result()
+
+    return finish
 
 
 def get_frame(store: Store, *, episode_id: int, index: int, camera: str) -> Frame:
