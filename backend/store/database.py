@@ -27,14 +27,19 @@ from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClos
 log = logging.getLogger(__name__)
 
 DEFAULT_FILE_NAME = "studio.db"
-WristFormat = Literal["jpeg", "png"]
+WristFormat = Literal["jpeg", "png", "zstd"]
+StsFormat = Literal["zstd", "png"]
+WRIST_FORMATS: tuple[str, ...] = ("jpeg", "png", "zstd")
+STS_FORMATS: tuple[str, ...] = ("zstd", "png")
 
 
 class Store:
     """An open episode store. Create with :meth:`open` or :meth:`open_in`.
 
     ``wrist_format``/``wrist_jpeg_quality`` choose how wrist frames are
-    encoded (STS frames are always lossless PNG: the markers matter).
+    encoded; ``sts_format`` how STS frames are, always losslessly (the markers
+    matter): ``zstd``, the studio's own layout (the default: the size of PNG,
+    decoded about 5x faster; see :mod:`backend.store.images`), or ``png``.
     ``png_compression`` is the deflate level (0-9); a frame that deflate
     shrinks by less than ``png_min_saving`` (noisy sensor frames) is stored
     uncompressed, which decodes about 3x faster (see images.encode).
@@ -49,10 +54,12 @@ class Store:
         wrist_jpeg_quality: int,
         png_compression: int,
         png_min_saving: float,
+        sts_format: StsFormat = "zstd",
     ) -> None:
         self.path = path
         self.busy_timeout_s = busy_timeout_s
         self.wrist_format: WristFormat = wrist_format
+        self.sts_format: StsFormat = sts_format
         self.wrist_jpeg_quality = wrist_jpeg_quality
         self.png_compression = png_compression
         self.png_min_saving = png_min_saving
@@ -73,6 +80,7 @@ class Store:
         wrist_jpeg_quality: int = 90,
         png_compression: int = 1,
         png_min_saving: float = 0.2,
+        sts_format: StsFormat = "zstd",
         recover: bool = True,
     ) -> Store:
         """Open (creating or migrating) the store file at ``path``.
@@ -82,8 +90,10 @@ class Store:
         Raises SchemaTooNew for a file from a newer studio, SchemaError for a
         file that is not a usable SQLite database.
         """
-        if wrist_format not in ("jpeg", "png"):
-            raise InvalidValue.choice("wrist_format", wrist_format, ("jpeg", "png"))
+        if wrist_format not in WRIST_FORMATS:
+            raise InvalidValue.choice("wrist_format", wrist_format, WRIST_FORMATS)
+        if sts_format not in STS_FORMATS:
+            raise InvalidValue.choice("sts_format", sts_format, STS_FORMATS)
         if not 1 <= int(wrist_jpeg_quality) <= 100:
             raise InvalidValue("wrist_jpeg_quality", f"{wrist_jpeg_quality} is not in 1..100")
         if not 0 <= int(png_compression) <= 9:
@@ -101,6 +111,7 @@ class Store:
             wrist_jpeg_quality=int(wrist_jpeg_quality),
             png_compression=int(png_compression),
             png_min_saving=float(png_min_saving),
+            sts_format=sts_format,
         )
         try:
             db = store.db

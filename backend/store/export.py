@@ -4,7 +4,8 @@ Layout of ``<data>/exports/<name>/``::
 
     episode.json            the episode row (plus schema version and frame counts)
     steps.csv               one row per step: time, poses, action, joints, mode, F~, contact
-    frames/<camera>/NNNNNN.png|.jpg   the stored frames, byte for byte
+    frames/<camera>/NNNNNN.png|.jpg   the stored frames: PNG and JPEG byte for byte,
+                                      the studio's zstd frames as lossless PNG
 
 The folder is written under a temporary name and renamed when complete, so
 a half-written export is never mistaken for a finished one.
@@ -22,7 +23,7 @@ from backend.store import values as v
 from backend.store.database import Store
 from backend.store.episodes import get_episode
 from backend.store.errors import Conflict, InvalidValue
-from backend.store.images import EXTENSIONS
+from backend.store.images import EXTENSIONS, VIEWABLE, decode, encode
 from backend.store.schema import SCHEMA_VERSION
 from backend.store.steps import frame_index, get_steps
 
@@ -94,6 +95,8 @@ def export_episode(
         folder.mkdir(parents=True, exist_ok=True)
         data = by_index[index].images[camera]
         assert isinstance(data, bytes)  # encoded=True above
+        if fmt not in VIEWABLE:  # an image viewer opens what an export holds
+            data, fmt = encode(decode(data), "png", png_min_saving=0.0).data, "png"
         (folder / f"{index:06d}{EXTENSIONS[fmt]}").write_bytes(data)
         counts[camera] = counts.get(camera, 0) + 1
     meta = {"schema_version": SCHEMA_VERSION, "episode": episode.to_dict(), "frames": counts}

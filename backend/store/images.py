@@ -1,23 +1,67 @@
-"""Frame encoding: arrays in, PNG or JPEG bytes out, and back.
+"""Frame encoding: arrays in, bytes out, and back.
 
 Arrays are ``(H, W, 3)`` uint8 RGB or ``(H, W)`` uint8 grey, rows top to
-bottom. PNG is lossless (used for STS frames, whose markers matter); JPEG is
-allowed for the wrist camera.
+bottom. Three formats:
+
+- ``zstd`` (lossless, the STS frames' default): the studio's own layout, below.
+- ``png`` (lossless; what stores before schema 5 hold, and an option).
+- ``jpeg`` (lossy; the wrist camera's default).
+
+Why a format of our own for the STS frames: they carry a camera's noise (the twin's
+about 1.5 grey levels per pixel), which no lossless coder removes, so PNG saves only
+about 40 % of the raw size and spends most of a read inflating. Measured on this 2-core
+machine, per frame (PNG as the store wrote it: SUB filter, deflate 1):
+
+==============================  ====================  ====================
+frames                          PNG                   zstd (this layout)
+==============================  ====================  ====================
+twin demo and replay, 147       45.7 KB, dec 0.50 ms  43.1 KB, dec 0.16 ms
+twin calibration run, 155       46.4 KB, dec 0.59 ms  43.7 KB, dec 0.13 ms
+``bench store``'s synthetic 120   50.6 KB, dec 0.54 ms  52.0 KB, dec 0.12 ms
+==============================  ====================  ====================
+
+Encoding takes 0.9-1.1 ms against PNG's 1.1-1.3. zstd's level 5 is the smallest level
+that finds what it finds: level 1 gives 46.1 KB on the twin's frames (0.4 ms), level 6
+the same 43.1 KB as 5 (1.7 ms). Of the row filters whose inverse is a few whole-array
+operations, "up" decodes fastest; "a + b - c" (the gradient) gives 40 KB but takes 0.1
+ms longer to undo. Lossy codecs move the STS pipeline's F~ by more than the 1 % its
+frames must keep (``sts-studio bench codecs``).
+
+The ``zstd`` layout: a 12-byte header (``STSZ``, layout version 1, the row filter, 1
+or 3 channels, a zero byte, height and width as little-endian uint16), then one zstd
+frame of the filtered pixels. Filter 1 ("up") stores each row minus the row above,
+byte by byte modulo 256; the first row as it is.
 """
 
 from __future__ import annotations
 
+import struct
+import threading
 from dataclasses import dataclass
 from typing import Literal
 
 import cv2
 import numpy as np
+import zstandard
 
 from backend.store.errors import InvalidValue
 
-ImageFormat = Literal["png", "jpeg"]
-MEDIA_TYPES: dict[str, str] = {"png": "image/png", "jpeg": "image/jpeg"}
-EXTENSIONS: dict[str, str] = {"png": ".png", "jpeg": ".jpg"}
+ImageFormat = Literal["png", "jpeg", "zstd"]
+FORMATS: tuple[str, ...] = ("zstd", "png", "jpeg")
+LOSSLESS: tuple[str, ...] = ("zstd", "png")
+MEDIA_TYPES: dict[str, str] = {
+    "png": "image/png",
+    "jpeg": "image/jpeg",
+    "zstd": "application/x-sts-frame+zstd",
+}
+EXTENSIONS: dict[str, str] = {"png": ".png", "jpeg": ".jpg", "zstd": ".stsz"}
+#: formats a browser or an image viewer shows as they are
+VIEWABLE: tuple[str, ...] = ("png", "jpeg")
+ZSTD_MAGIC = b"STSZ"
+_ZSTD_HEADER = struct.Struct("<4sBBBBHH")
+_ZSTD_VERSION = 1
+_FILTER_UP = 1
+ZSTD_LEVEL = 5
 _IMREAD_RGB: int | None = getattr(cv2, "IMREAD_COLOR_RGB", None)
 
 
@@ -53,12 +97,15 @@ def encode(
     png_compression: int = 1,
     png_min_saving: float = 0.2,
 ) -> Encoded:
-    """Encode a checked uint8 image (see :func:`check_image`).
+    """Encode a checked uint8 image (see :func:`check_image`) as ``fmt``.
 
     png_min_saving: when deflate saves less than this fraction of the raw
     size (noisy frames), store the PNG uncompressed instead: a few per cent
     more bytes, but about 3x faster to decode and encode. 0 disables.
     """
+    channels = 1 if image.ndim == 2 else 3
+    if fmt == "zstd":
+        return Encoded(fmt, encode_zstd(image), image.shape[0], image.shape[1], channels)
     pixels = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else image
     if fmt == "png":
         data = _png(pixels, png_compression)
@@ -70,8 +117,7 @@ def encode(
             raise InvalidValue("image", f"OpenCV could not encode a {image.shape} array as JPEG")
         data = buf.tobytes()
     else:
-        raise InvalidValue.choice("format", fmt, tuple(MEDIA_TYPES))
-    channels = 1 if image.ndim == 2 else 3
+        raise InvalidValue.choice("format", fmt, FORMATS)
     return Encoded(fmt, data, image.shape[0], image.shape[1], channels)
 
 
@@ -93,8 +139,69 @@ def _png(pixels: np.ndarray, level: int) -> bytes:
     return buf.tobytes()
 
 
+_codecs = threading.local()  # zstd contexts are not to be shared between threads
+
+
+def _zstd() -> tuple[zstandard.ZstdCompressor, zstandard.ZstdDecompressor]:
+    pair = getattr(_codecs, "pair", None)
+    if pair is None:
+        pair = _codecs.pair = (
+            zstandard.ZstdCompressor(level=ZSTD_LEVEL),
+            zstandard.ZstdDecompressor(),
+        )
+    return pair
+
+
+def encode_zstd(image: np.ndarray) -> bytes:
+    """The ``zstd`` layout (module docstring) of a checked uint8 image."""
+    h, w = image.shape[:2]
+    if h > 0xFFFF or w > 0xFFFF:
+        raise InvalidValue("image", f"{w}x{h} is larger than 65535 px a side")
+    rows = image.reshape(h, -1)
+    filtered = np.empty_like(rows)
+    filtered[0] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=filtered[1:])  # uint8: modulo 256
+    channels = 1 if image.ndim == 2 else 3
+    header = _ZSTD_HEADER.pack(ZSTD_MAGIC, _ZSTD_VERSION, _FILTER_UP, channels, 0, h, w)
+    return header + _zstd()[0].compress(filtered.data)
+
+
+def _decode_zstd(data: bytes) -> np.ndarray:
+    if len(data) < _ZSTD_HEADER.size:
+        raise InvalidValue("image", "bytes are too short for an STS zstd frame")
+    _magic, version, filt, channels, _, h, w = _ZSTD_HEADER.unpack_from(data)
+    if version != _ZSTD_VERSION or filt != _FILTER_UP or channels not in (1, 3):
+        raise InvalidValue(
+            "image",
+            f"STS zstd frame of layout {version}, filter {filt}, {channels} channels: "
+            f"this studio reads layout {_ZSTD_VERSION}, filter {_FILTER_UP}, 1 or 3 channels",
+        )
+    try:
+        raw = _zstd()[1].decompress(memoryview(data)[_ZSTD_HEADER.size :], h * w * channels)
+    except zstandard.ZstdError as exc:
+        raise InvalidValue("image", f"STS zstd frame is corrupt: {exc}") from exc
+    if len(raw) != h * w * channels:
+        raise InvalidValue(
+            "image", f"STS zstd frame holds {len(raw)} bytes, not {h}x{w}x{channels}"
+        )
+    a = np.frombuffer(raw, np.uint8).reshape(h, w * channels).copy()
+    b = np.empty_like(a)
+    # undo the "up" filter: a prefix sum down the rows (modulo 256), in log2(h) whole-array
+    # steps (Hillis-Steele): 0.04 ms for 212 x 120 x 3, where numpy's cumsum takes 0.18
+    k = 1
+    while k < h:
+        b[:k] = a[:k]
+        np.add(a[k:], a[:-k], out=b[k:])
+        a, b = b, a
+        k *= 2
+    return a.reshape(h, w, channels) if channels == 3 else a
+
+
 def decode(data: bytes, channels: int = 3) -> np.ndarray:
-    """Decode PNG or JPEG bytes to ``(H, W, 3)`` RGB (or ``(H, W)`` when ``channels`` is 1)."""
+    """Decode zstd, PNG or JPEG bytes to ``(H, W, 3)`` RGB (or ``(H, W)`` when
+    ``channels`` is 1). A zstd frame names its own channels."""
+    if data[:4] == ZSTD_MAGIC:
+        return _decode_zstd(data)
     buf = np.frombuffer(data, dtype=np.uint8)
     if channels == 1:
         out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
@@ -105,7 +212,7 @@ def decode(data: bytes, channels: int = 3) -> np.ndarray:
         if out is not None:
             out = cv2.cvtColor(out, cv2.COLOR_BGR2RGB)
     if out is None:
-        raise InvalidValue("image", "bytes are not a PNG or JPEG image")
+        raise InvalidValue("image", "bytes are not an STS zstd frame, a PNG or a JPEG image")
     return out
 
 

@@ -144,8 +144,8 @@ def append_step(
 
     t: s since the episode began; poses (7,); action (6,) or (7,); joints
     (7,) rad; wrench F~ (4,); images: camera name (``wrist``, ``sts``) ->
-    (H, W, 3) uint8 RGB. STS frames are stored as PNG, wrist frames as the
-    store's ``wrist_format``. sts_reference: where the live STS tracker restarted
+    (H, W, 3) uint8 RGB. STS frames are stored losslessly as the store's
+    ``sts_format``, wrist frames as its ``wrist_format``. sts_reference: where the live STS tracker restarted
     before this step's frame, the (M, 2) px reference markers it restarted from, or an
     empty (0, 2) array when it waited for a reference frame; None when it went on from
     the previous step (see :mod:`backend.sts.stream`).
@@ -194,7 +194,7 @@ def _encode_images(store: Store, images: Mapping[str, np.ndarray]) -> dict[str, 
     for camera, image in images.items():
         v.choice("images camera", camera, v.CAMERAS)
         pixels = check_image(f"images[{camera!r}]", image)
-        fmt = "png" if camera == "sts" else store.wrist_format
+        fmt = store.sts_format if camera == "sts" else store.wrist_format
         out[camera] = encode(
             pixels,
             fmt,

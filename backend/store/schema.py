@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import sqlite_utils
 
-from backend.store.errors import SchemaTooNew
+from backend.store.errors import SchemaError, SchemaTooNew
 
 log = logging.getLogger(__name__)
 
@@ -190,6 +190,34 @@ ALTER TABLE steps ADD COLUMN sts_reference TEXT;
 """
 
 
+# v5: frames may be stored in the studio's zstd layout (backend.store.images), the STS
+# frames' new default. SQLite cannot alter a CHECK constraint, and copying the frames
+# table of a store of some GB to widen one would take minutes and twice the disk; the
+# constraint is widened in the schema text instead, the way SQLite's documentation
+# gives for loosening a CHECK ("Making Other Kinds Of Table Schema Changes"): no row
+# that passed the old check can fail the new one.
+_FRAMES_CHECK_V1 = "CHECK (format IN ('png', 'jpeg'))"
+_FRAMES_CHECK_V5 = "CHECK (format IN ('png', 'jpeg', 'zstd'))"
+
+
+def _v5(db: sqlite_utils.Database) -> None:
+    (sql,) = db.execute(
+        "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'frames'"
+    ).fetchone()
+    if _FRAMES_CHECK_V1 not in sql:
+        raise SchemaError(f"the frames table's format check is not the one schema 4 made: {sql}")
+    (version,) = db.execute("PRAGMA schema_version").fetchone()
+    db.execute("PRAGMA writable_schema = ON")
+    try:
+        db.execute(
+            "UPDATE sqlite_master SET sql = ? WHERE type = 'table' AND name = 'frames'",
+            (sql.replace(_FRAMES_CHECK_V1, _FRAMES_CHECK_V5),),
+        )
+        db.execute(f"PRAGMA schema_version = {int(version) + 1}")  # connections reload it
+    finally:
+        db.execute("PRAGMA writable_schema = OFF")
+
+
 @dataclass(frozen=True)
 class Migration:
     version: int
@@ -209,6 +237,7 @@ MIGRATIONS: tuple[Migration, ...] = (
     Migration(2, "recorder process identity on episodes", _script(_V2)),
     Migration(3, "mode-switch label corrections with who and when", _script(_V3)),
     Migration(4, "the STS reference where the live tracker restarted", _script(_V4)),
+    Migration(5, "frames in the studio's zstd layout", _v5),
 )
 SCHEMA_VERSION = MIGRATIONS[-1].version
 

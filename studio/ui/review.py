@@ -17,11 +17,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-import cv2
 import numpy as np
 
 from backend import store as st
 from backend.store import values as store_values
+from backend.store.images import decode as decode_frame
 from sim.contract import IMAGE_SHAPE
 from sim.tasks import TASKS
 from studio.ui import forms
@@ -38,10 +38,11 @@ _BLANK = np.zeros(IMAGE_SHAPE, np.uint8)
 
 
 def _decode(frame: st.Frame) -> np.ndarray:
-    img = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"frame {frame.index} ({frame.camera}) could not be decoded")
-    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    try:
+        img = decode_frame(frame.data, frame.channels)
+    except st.InvalidValue as exc:
+        raise ValueError(f"frame {frame.index} ({frame.camera}) could not be decoded") from exc
+    return np.repeat(img[..., None], 3, axis=2) if img.ndim == 2 else img
 
 
 def _series(*labels: str, colors=("#e6194b", "#3cb44b", "#4363d8", "#f58231")) -> tuple:

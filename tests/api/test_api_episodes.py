@@ -6,8 +6,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 from api_helpers import Served, record, served
+
+from backend.store.images import decode
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +67,14 @@ def test_recorded_episode_has_steps_and_frames(s: Served) -> None:
     assert len(steps) == ep["step_count"]
     assert steps[0]["frames"] == ["sts", "wrist"] and len(steps[0]["measured_pose"]) == 7
     assert steps[0]["wrench"] is not None and steps[0]["sts_mode"] == "tactile"
-    sts = s.http.get(f"/episodes/{a}/frames/0/sts")
+    sts = s.http.get(f"/episodes/{a}/frames/0/sts")  # stored as zstd: a browser gets PNG
     assert sts.headers["content-type"] == "image/png" and sts.content[:4] == b"\x89PNG"
+    raw = s.http.get(f"/episodes/{a}/frames/0/sts", params={"format": "stored"})
+    assert raw.headers["content-type"] == "application/x-sts-frame+zstd"
+    shown = cv2.imdecode(np.frombuffer(sts.content, np.uint8), cv2.IMREAD_COLOR)
+    np.testing.assert_array_equal(shown[:, :, ::-1], decode(raw.content))  # lossless both
+    bad = s.http.get(f"/episodes/{a}/frames/0/sts", params={"format": "gif"})
+    assert bad.status_code == 422 and "auto" in bad.text
     wrist = s.http.get(f"/episodes/{a}/frames/0/wrist")
     assert wrist.headers["content-type"] == "image/jpeg"
     as_png = s.http.get(f"/episodes/{a}/frames/0/wrist", params={"format": "png"})

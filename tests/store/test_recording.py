@@ -20,7 +20,7 @@ def test_recorded_episode_reads_back_with_lossless_sts_frames(store: st.Store) -
     assert steps[2].wrench == [0.0, pytest.approx(0.2), 1.0, 0.0]
     assert steps[0].sts_mode == "visual" and steps[1].sts_mode == "tactile"
     assert steps[1].contact and steps[1].ground_truth == {"contact": True, "door_angle": 0.01}
-    np.testing.assert_array_equal(steps[3].images["sts"], sts_image(3))  # PNG: exact
+    np.testing.assert_array_equal(steps[3].images["sts"], sts_image(3))  # lossless: exact
     wrist = steps[3].images["wrist"].astype(int)  # JPEG: close
     assert wrist.shape == (120, 212, 3) and np.abs(wrist - wrist_image(3)).mean() < 4
 
@@ -28,8 +28,24 @@ def test_recorded_episode_reads_back_with_lossless_sts_frames(store: st.Store) -
     assert without[0].images == {} and without[0].measured_pose == POSE
 
     frame = st.get_frame(store, episode_id=ep.id, index=1, camera="sts")
-    assert frame.media_type == "image/png" and frame.data.startswith(b"\x89PNG")
+    assert frame.format == "zstd" and frame.data.startswith(b"STSZ")  # the default layout
     assert st.get_frame(store, episode_id=ep.id, index=1, camera="wrist").media_type == "image/jpeg"
+
+
+def test_a_store_can_keep_sts_frames_as_png_and_reads_both_layouts(store_path) -> None:
+    with st.Store.open(store_path, sts_format="png") as store:
+        old = record(store, steps=3)
+    with st.Store.open(store_path) as store:  # the default again: zstd
+        new = record(store, steps=3)
+        for ep, fmt in ((old, "png"), (new, "zstd")):
+            assert {
+                f for _i, cam, f in st.frame_index(store, episode_id=ep.id) if cam == "sts"
+            } == {fmt}
+            steps = st.get_steps(store, episode_id=ep.id, images=True)
+            for s in steps:
+                np.testing.assert_array_equal(s.images["sts"], sts_image(s.index))
+    with pytest.raises(st.InvalidValue, match=r"sts_format.*'zstd', 'png'"):
+        st.Store.open(store_path, sts_format="jpeg")  # type: ignore[arg-type]
 
 
 def test_steps_of_a_committed_episode_are_refused(store: st.Store) -> None:
@@ -97,8 +113,11 @@ def test_closing_the_store_aborts_what_it_was_recording(store_path) -> None:
         assert closed.status == "aborted" and closed.abort_reason == "store closed while recording"
 
 
-def test_noisy_sts_frames_stay_lossless(store: st.Store) -> None:
-    """A frame deflate cannot shrink is stored uncompressed, still as an exact PNG."""
+@pytest.mark.parametrize("sts_format", ["zstd", "png"])
+def test_noisy_sts_frames_stay_lossless(store_path, sts_format: str) -> None:
+    """Pure noise comes back exactly (PNG: a frame deflate cannot shrink is stored
+    uncompressed, still as an exact PNG)."""
+    store = st.Store.open(store_path, sts_format=sts_format)  # type: ignore[arg-type]
     noisy = np.random.default_rng(0).integers(0, 256, (120, 212, 3), dtype=np.uint8)
     ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
     st.append_step(
@@ -113,4 +132,7 @@ def test_noisy_sts_frames_stay_lossless(store: st.Store) -> None:
     (step,) = st.get_steps(store, episode_id=ep.id, images=True)
     np.testing.assert_array_equal(step.images["sts"], noisy)
     assert step.images["wrist"].shape == (120, 212)  # grey frames keep one channel
-    assert st.get_frame(store, episode_id=ep.id, index=0, camera="sts").data.startswith(b"\x89PNG")
+    frame = st.get_frame(store, episode_id=ep.id, index=0, camera="sts")
+    assert frame.format == sts_format
+    assert frame.data.startswith(b"\x89PNG" if sts_format == "png" else b"STSZ")
+    store.close()

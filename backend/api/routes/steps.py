@@ -1,9 +1,11 @@
-"""An episode's steps (signals) and its stored frames (PNG for STS, JPEG or PNG wrist)."""
+"""An episode's steps (signals) and its stored frames (lossless STS frames, JPEG or
+lossless wrist frames; see :mod:`backend.store.images`)."""
 
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from fastapi import APIRouter, Path, Query
 from fastapi.responses import Response
 
@@ -14,7 +16,8 @@ from backend.api.routes.episodes import EpisodeId
 from backend.api.routes.rig import ERRORS
 from backend.api.schemas.episodes import FrameRef, StepOut
 from backend.rig.snapshot import MEDIA_TYPES, encode_image
-from backend.store.images import decode
+from backend.store.images import MEDIA_TYPES as STORED_TYPES
+from backend.store.images import VIEWABLE, decode
 from sim.contract import CameraName
 
 router = APIRouter(prefix="/episodes/{episode_id}", tags=["steps"])
@@ -55,24 +58,33 @@ def list_frames(store: StoreDep, episode_id: EpisodeId) -> Any:
 @router.get(
     "/frames/{index}/{camera}",
     response_class=Response,
-    responses={200: {"content": {"image/png": {}, "image/jpeg": {}}}, **ERRORS},
+    responses={
+        200: {"content": {"image/png": {}, "image/jpeg": {}, STORED_TYPES["zstd"]: {}}},
+        **ERRORS,
+    },
 )
 def get_frame(
     store: StoreDep,
     episode_id: EpisodeId,
     index: Annotated[int, Path(ge=0, le=2**62)],
     camera: CameraName,
-    format: Literal["stored", "png", "jpeg"] = Query(
-        "stored", description="the stored bytes, or transcoded"
+    format: Literal["auto", "stored", "png", "jpeg"] = Query(
+        "auto",
+        description="auto: the stored bytes when a browser shows them (PNG, JPEG), else"
+        " lossless PNG; stored: the bytes as stored (the studio's zstd layout for STS"
+        " frames since schema 5, see backend.store.images); png/jpeg: transcoded",
     ),
 ) -> Response:
-    """One frame as stored (STS: lossless PNG) or transcoded to ``png``/``jpeg``."""
+    """One frame: as stored, or transcoded (an STS frame stored in the studio's zstd
+    layout comes as lossless PNG unless ``format=stored``)."""
     frame = st.get_frame(store, episode_id=episode_id, index=index, camera=camera)
-    if format in ("stored", frame.format):
+    if format == "stored" or frame.format == format:
         return Response(frame.data, media_type=frame.media_type)
+    if format == "auto":
+        if frame.format in VIEWABLE:
+            return Response(frame.data, media_type=frame.media_type)
+        format = "png"
     rgb = decode(frame.data, frame.channels)
     if rgb.ndim == 2:
-        import numpy as np
-
         rgb = np.repeat(rgb[..., None], 3, axis=2)
     return Response(encode_image(rgb, format), media_type=MEDIA_TYPES[format])
