@@ -12,8 +12,9 @@ F~ error: over the episode's contact steps (the live contact flag), per axis
 scale in the episode (its largest ``|F~_live|``): the mean and the 95th percentile.
 The STS camera's requirement (DESIGN.md section 7) is F~ within 1 %.
 
-Per-frame candidates are what a browser shows as it is (PNG, WebP, JPEG, AVIF through
-OpenCV); per-episode video candidates (FFV1, H.264, AV1 through PyAV) encode the whole
+The store's own encodings come first (``store-zstd``, its default for STS frames, and
+``store-png``). Other per-frame candidates are what a browser shows as it is (PNG, WebP,
+JPEG, AVIF through OpenCV); per-episode video candidates (FFV1, H.264, AV1 through PyAV) encode the whole
 episode as one stream, so their encode time per frame is the total over the steps and
 a single frame costs decoding from the stream's start.
 """
@@ -33,6 +34,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from backend.store.images import LOSSLESS
 from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
@@ -62,6 +64,25 @@ class FrameCodec:
         from backend.store.images import decode
 
         return [decode(b) for b in blobs]  # OpenCV reads PNG, JPEG, WebP and AVIF alike
+
+
+@dataclass(frozen=True)
+class StoreCodec:
+    """A frame as the store encodes it (:func:`backend.store.images.encode`): its own
+    zstd layout, or PNG as the store writes it."""
+
+    name: str
+    format: str
+
+    def encode(self, frames: Sequence[np.ndarray]) -> list[bytes]:
+        from backend.store.images import encode
+
+        return [encode(f, self.format).data for f in frames]  # type: ignore[arg-type]
+
+    def decode(self, blobs: Sequence[bytes]) -> list[np.ndarray]:
+        from backend.store.images import decode
+
+        return [decode(b) for b in blobs]
 
 
 @dataclass(frozen=True)
@@ -98,7 +119,7 @@ class VideoCodec:
             return [fr.to_ndarray(format="rgb24") for fr in src.decode(video=0)]
 
 
-Codec = FrameCodec | VideoCodec
+Codec = FrameCodec | StoreCodec | VideoCodec
 
 
 def candidates() -> list[Codec]:
@@ -107,6 +128,8 @@ def candidates() -> list[Codec]:
     w, a = cv2.IMWRITE_WEBP_QUALITY, cv2.IMWRITE_AVIF_QUALITY
     none = (cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE)
     out: list[Codec] = [
+        StoreCodec("store-zstd", "zstd"),
+        StoreCodec("store-png", "png"),
         FrameCodec("png-stored", ".png", (cv2.IMWRITE_PNG_COMPRESSION, 0, *none)),
         FrameCodec("png-deflate1", ".png", (cv2.IMWRITE_PNG_COMPRESSION, 1, *none)),
         FrameCodec("webp-lossless", ".webp", (w, 101)),
@@ -209,7 +232,7 @@ def _episodes(cfg: BenchCodecsConfig, scratch: Path) -> list[dict[str, Any]]:
             formats = {
                 f for _i, cam, f in st.frame_index(store, episode_id=episode_id) if cam == "sts"
             }
-            if formats - {"png"}:
+            if formats - set(LOSSLESS):
                 log.warning(
                     "episode %d: STS frames stored as %s; F~ error is against those",
                     episode_id,

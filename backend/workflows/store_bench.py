@@ -39,8 +39,11 @@ EPISODE_STEPS = 120
 class BenchStoreConfig:
     steps: int = field(default=120, metadata={"help": "steps per episode (120 = 12 s at 10 Hz)"})
     repeats: int = field(default=5, metadata={"help": "timed reads of the episode"})
-    wrist_format: Literal["jpeg", "png"] = field(
+    wrist_format: Literal["jpeg", "png", "zstd"] = field(
         default="jpeg", metadata={"help": "wrist frame encoding"}
+    )
+    sts_format: Literal["zstd", "png"] = field(
+        default="zstd", metadata={"help": "STS frame encoding (both lossless)"}
     )
     jpeg_quality: int = field(default=90, metadata={"help": "wrist JPEG quality 1..100"})
     png_compression: int = field(default=1, metadata={"help": "PNG compression level 0..9"})
@@ -83,6 +86,7 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
     with st.Store.open(
         folder / st.DEFAULT_FILE_NAME,
         wrist_format=config.wrist_format,
+        sts_format=config.sts_format,
         wrist_jpeg_quality=config.jpeg_quality,
         png_compression=config.png_compression,
         png_min_saving=config.png_min_saving,
