@@ -33,12 +33,13 @@ def outside(
         0.5 * float(cam.frustum_width) if cam.frustum_width > 0 else 0.5 * (top - bottom) * aspect
     )
     left, right = float(cam.frustum_center) - half_w, float(cam.frustum_center) + half_w
-    forward = np.asarray(cam.forward, float)
-    up = np.asarray(cam.up, float)
-    rel = data.geom_xpos - np.asarray(cam.pos, float)
-    d = rel @ forward
-    x = rel @ np.cross(forward, up)
-    y = rel @ up
+    f0, f1, f2 = (float(v) for v in cam.forward)
+    u0, u1, u2 = (float(v) for v in cam.up)
+    # the camera's axes as rows: forward, right (forward x up), up
+    axes = np.array(
+        ((f0, f1, f2), (f1 * u2 - f2 * u1, f2 * u0 - f0 * u2, f0 * u1 - f1 * u0), (u0, u1, u2))
+    )
+    d, x, y = axes @ (data.geom_xpos - np.asarray(cam.pos, float)).T
     radius = model.geom_rbound.astype(float)
     plane = model.geom_type == _PLANE
     if plane.any():
@@ -48,7 +49,7 @@ def outside(
     out = (d < near - radius) | (d > far + radius)
     # each side plane passes through the eye: inside is a * offset + b * d >= 0
     for offset, a, b in ((x, near, -left), (x, -near, right), (y, near, -bottom), (y, -near, top)):
-        out |= (a * offset + b * d) / np.hypot(a, b) < -radius
+        out |= (a * offset + b * d) / float(np.hypot(a, b)) < -radius
     # a geom of unknown extent (rbound 0 that is not a plane) is always drawn
     out &= radius > 0
     return out
