@@ -178,8 +178,13 @@ class DeformationModel:
             else np.ones(len(self.cells), bool)
         )
         self.geomgroup = geo.ray_geomgroup(model)
-        self._geomid = np.zeros(len(self.cells), np.int32)
-        self._dist = np.zeros(len(self.cells))
+        # only the rays that can count are cast (the real-matched camera: 660 of 1344)
+        self._cast = np.flatnonzero(self.on_membrane)
+        self._cast_dirs = np.ascontiguousarray(self.ray_dirs_tool[self._cast])
+        self._cast_geomid = np.zeros(len(self._cast), np.int32)
+        self._cast_dist = np.zeros(len(self._cast))
+        self._geomid = np.full(len(self.cells), -1, np.int32)
+        self._dist = np.full(len(self.cells), -1.0)
         # dot grid: regular in px at rest, on the rest membrane plane
         x0 = (c.width - 1 - (c.dot_cols - 1) * c.dot_pitch_px) / 2
         y0 = (c.height - 1 - (c.dot_rows - 1) * c.dot_pitch_px) / 2
@@ -228,11 +233,14 @@ class DeformationModel:
         """(R,) m tool-z of the first non-robot surface along each ray; +inf for none."""
         trot = data.site_xmat[self.geo.site_id].reshape(3, 3)
         cam_world = data.cam_xpos[self.geo.camera_id]
-        vec = (self.ray_dirs_tool @ trot.T).ravel()
-        mujoco.mj_multiRay(
-            self.model, data, cam_world, vec, self.geomgroup, 1, -1,
-            self._geomid, self._dist, None, len(self.cells), self.cutoff,
-        )  # fmt: skip
+        vec = (self._cast_dirs @ trot.T).ravel()
+        if len(self._cast):
+            mujoco.mj_multiRay(
+                self.model, data, cam_world, vec, self.geomgroup, 1, -1,
+                self._cast_geomid, self._cast_dist, None, len(self._cast), self.cutoff,
+            )  # fmt: skip
+        self._geomid[self._cast] = self._cast_geomid  # the rest stay -1: no hit
+        self._dist[self._cast] = self._cast_dist
         hit = (self._geomid >= 0) & (self._dist >= 0) & (self._dist <= self.cutoff)
         hit &= np.isfinite(self._dist)
         if self.config.rays_on_membrane_only:
