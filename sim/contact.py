@@ -12,6 +12,8 @@ from collections.abc import Collection
 import mujoco
 import numpy as np
 
+from sim.transforms import cross3
+
 
 def membrane_wrench(
     model: mujoco.MjModel,
@@ -45,6 +47,6 @@ def membrane_wrench(
         fw = sign * (frame.T @ f6[:3])
         tw = sign * (frame.T @ f6[3:])
         force += fw
-        torque += np.cross(con.pos - origin, fw) + tw
+        torque += cross3(con.pos - origin, fw) + tw
         touching = touching or f6[0] > 1e-6
     return touching, np.concatenate([rot.T @ force, rot.T @ torque])

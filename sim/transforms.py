@@ -18,6 +18,15 @@ import numpy as np
 from sim.contract import N_PREV_POSES, POSE_DIM
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors: what ``np.cross`` gives, bit for bit (the same
+    products and differences, in float64), at a tenth of its cost on one pair (2 against
+    15-20 us), which per-contact and per-render code pays many times a step."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+
+
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a * b (apply b, then a)."""
     out = np.empty(4)

@@ -17,6 +17,7 @@ import numpy as np
 
 from sim.scene import PAD_JOINTS
 from sim.sts.geometry import SensorGeometry
+from sim.transforms import cross3
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ def contact_wrench(model: mujoco.MjModel, data: mujoco.MjData, geo: SensorGeomet
         points.append(p_tool)
         normals.append(max(0.0, -f_tool[2]))
         force += f_tool
-        torque += trot.T @ t_world + np.cross(p_tool, f_tool)
+        torque += trot.T @ t_world + cross3(p_tool, f_tool)
         mu = max(mu, float(data.contact.friction[i][0]))
     if not forces:
         return PadWrench(force, 0.0, 0.0, np.zeros(3), 0.0, 0)
