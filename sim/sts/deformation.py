@@ -200,6 +200,10 @@ class DeformationModel:
         # patch weight: distance from a dot to the nearest footprint cell, beyond half a cell
         dist = np.maximum(np.sqrt(d2) - 0.5 * self.cell_step, 0.0)
         self.falloff = np.exp(-((dist / c.falloff_m) ** 2))
+        # per cell, rows of the two: a frame's footprint (a few per cent of the cells)
+        # picks its rows instead of striding through every cell's column
+        self._smooth_by_cell = np.ascontiguousarray(self.smooth.T)
+        self._falloff_by_cell = np.ascontiguousarray(self.falloff.T)
         self.thickness, self.lateral_travel, self.twist_travel = gel_bounds(model, geo)
 
     def patch_stiffness(self, foot: np.ndarray, centre: np.ndarray) -> tuple[float, float]:
@@ -273,11 +277,13 @@ class DeformationModel:
         foot = ind > 0
         if foot.any():
             centre = (ind[:, None] * self.cells[:, :2]).sum(0) / ind.sum()
-            patch = self.falloff[:, foot].max(1)
+            cells = np.flatnonzero(foot)
+            patch = self._falloff_by_cell[cells].max(0)
+            w = ind[cells] @ self._smooth_by_cell[cells]  # the other cells' ind is 0
         else:
             centre = wc.copy()
             patch = np.zeros(len(self.dots_rest))
-        w = self.smooth @ ind
+            w = np.zeros(len(self.dots_rest))
         shear = np.asarray(wrench.shear, float).copy() if force_ok else np.zeros(2)
         friction = wrench.friction if np.isfinite(wrench.friction) else 0.0
         cap = friction * fn
