@@ -15,6 +15,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -22,6 +23,7 @@ import torch
 from models.dataset import build_dataset
 from models.observations import REL_POSE, STS_RGB, WRIST_RGB
 from models.policy import Policy
+from models.precision import PRECISIONS
 from models.profiles import PROFILES, get_profile
 from models.synthetic import make_episodes
 from models.trainer import Progress, Trainer
@@ -42,6 +44,12 @@ class BenchTrainConfig:
     inference_calls: int = field(default=20, metadata={"help": "timed Policy.act calls"})
     threads: int | None = field(default=None, metadata={"help": "torch threads (default: torch's)"})
     device: str = field(default="cpu", metadata={"help": "cpu, cuda or auto"})
+    precision: str = field(
+        default="auto",
+        metadata={
+            "help": "auto (bf16/fp16 and channels-last on CUDA, fp32 on the CPU), fp32, bf16, fp16"
+        },
+    )
     beside_studio: bool = field(
         default=False,
         metadata={
@@ -55,13 +63,22 @@ class BenchTrainConfig:
         unknown = [p for p in self.profiles if p not in PROFILES]
         if unknown:
             raise ConfigError(f"unknown profiles {unknown}; valid: {', '.join(PROFILES)}")
+        if self.precision not in PRECISIONS:
+            raise ConfigError(f"--precision {self.precision!r}: valid: {', '.join(PRECISIONS)}")
+        if self.precision == "fp16" and self.device == "cpu":
+            raise ConfigError("--precision fp16 needs --device cuda; on the CPU use bf16 or fp32")
         if min(self.paper_steps, self.steps, self.inference_calls) < 1:
             raise ConfigError("--paper-steps, --steps and --inference-calls must be at least 1")
 
 
 def bench_profile(
-    name: str, steps: int, calls: int, episodes: list, device: str = "cpu"
-) -> dict[str, float]:
+    name: str,
+    steps: int,
+    calls: int,
+    episodes: list,
+    device: str = "cpu",
+    precision: str = "auto",
+) -> dict[str, Any]:
     profile = get_profile(name).with_overrides(
         steps=steps + 1, pretrained=False, log_every=1, checkpoint_every=10**9
     )
@@ -70,7 +87,12 @@ def bench_profile(
     )
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(
-            data, profile, seed=0, checkpoint_path=Path(tmp) / "bench.pt", device=device
+            data,
+            profile,
+            seed=0,
+            checkpoint_path=Path(tmp) / "bench.pt",
+            device=device,
+            precision=precision,
         )
         seen: list[Progress] = []
         trainer.run(progress=seen.append)
@@ -80,7 +102,7 @@ def bench_profile(
     total_last = (last.step * profile.batch_size) / last.samples_per_s
     load_first, load_last = first.loader_share * total_first, last.loader_share * total_last
     timed = total_last - total_first
-    policy = Policy(trainer.net, device=device)
+    policy = Policy(trainer.net, device=device, precision=precision)
     step = episodes[0].steps[0]
     obs = {WRIST_RGB: step.wrist_rgb, STS_RGB: step.sts_rgb, REL_POSE: np.asarray(step.pose[:7])}
     policy.act(obs)
@@ -90,6 +112,8 @@ def bench_profile(
         policy.act(obs)
         times.append((time.perf_counter() - t0) * 1e3)
     return {
+        "precision": trainer.precision.name,
+        "channels_last": trainer.precision.channels_last,
         "samples_per_s": steps * profile.batch_size / timed,
         "loader_share": (load_last - load_first) / timed,
         "inference_ms": float(np.median(times)),
@@ -112,14 +136,22 @@ def run(config: BenchTrainConfig) -> int:
     for name in config.profiles:
         steps = config.paper_steps if name == "paper" else config.steps
         log.info("bench train: %s, %d timed steps", name, steps)
-        results[name] = bench_profile(name, steps, config.inference_calls, episodes, config.device)
+        results[name] = bench_profile(
+            name, steps, config.inference_calls, episodes, config.device, config.precision
+        )
     print(
-        f"training bench: wrist+sts+pose, 212x120 synthetic images, {torch.get_num_threads()} threads"
+        f"training bench: wrist+sts+pose, 212x120 synthetic images, {torch.get_num_threads()} threads,"
+        f" device {config.device}"
     )
-    print(f"{'profile':<10}  {'samples/s':>9}  {'loader share':>12}  {'inference ms':>12}")
+    print(
+        f"{'profile':<10}  {'precision':>9}  {'samples/s':>9}  {'loader share':>12}"
+        f"  {'inference ms':>12}"
+    )
     for name, r in results.items():
+        layout = "+NHWC" if r["channels_last"] else ""
         print(
-            f"{name:<10}  {r['samples_per_s']:>9.1f}  {r['loader_share']:>12.3f}  {r['inference_ms']:>12.1f}"
+            f"{name:<10}  {r['precision'] + layout:>9}  {r['samples_per_s']:>9.1f}"
+            f"  {r['loader_share']:>12.3f}  {r['inference_ms']:>12.1f}"
         )
     if config.json:
         print(json.dumps({"profiles": results}))

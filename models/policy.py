@@ -21,6 +21,7 @@ from models.episodes import decode_image, resize_image
 from models.errors import ObservationKeyError
 from models.network import PolicyNet
 from models.observations import IMAGE_KEYS, PREV_REL_POSES
+from models.precision import resolve_precision
 from models.spec import PolicySpec
 from sim.contract import MODE_VISUAL, N_PREV_POSES, POSE_DIM
 
@@ -29,22 +30,30 @@ class Policy:
     """A network in eval mode plus what is needed to feed it one step at a time."""
 
     def __init__(
-        self, net: PolicyNet, metadata: dict[str, Any] | None = None, device: str = "cpu"
+        self,
+        net: PolicyNet,
+        metadata: dict[str, Any] | None = None,
+        device: str = "cpu",
+        precision: str = "auto",
     ) -> None:
         self.device = resolve_device(device)
-        self.net = net.to(self.device).eval()
+        self.precision = resolve_precision(precision, self.device)
+        self.net = self.precision.layout(net.to(self.device)).eval()
         self.spec: PolicySpec = net.spec
         self.metadata = dict(metadata or {})
 
     @classmethod
-    def from_checkpoint(cls, path: Path | str, device: str = "cpu") -> Policy:
-        """Load a trained policy (on ``device``); CheckpointError if the file is unusable."""
+    def from_checkpoint(
+        cls, path: Path | str, device: str = "cpu", precision: str = "auto"
+    ) -> Policy:
+        """Load a trained policy (on ``device``, in ``precision``: see
+        :mod:`models.precision`); CheckpointError if the file is unusable."""
         ckpt = load_checkpoint(Path(path))
         net = PolicyNet(ckpt.spec)
         load_weights(net, ckpt.model, Path(path))
         net.weights_source = str(ckpt.metadata.get("weights_source", "random"))
         meta = {**ckpt.metadata, "step": ckpt.step, "profile": ckpt.profile.name}
-        return cls(net, meta, device)
+        return cls(net, meta, device, precision)
 
     def _tensor(self, key: str, value: Any) -> torch.Tensor:
         if key in IMAGE_KEYS:
@@ -67,7 +76,9 @@ class Policy:
                 f"observation lacks {missing}; this policy takes {list(self.spec.observations)}"
             )
         batch = {k: self._tensor(k, obs[k]).to(self.device) for k in self.spec.observations}
-        out = self.net(batch)[0].cpu().numpy().astype(np.float32)
+        with self.precision.autocast():
+            out = self.net(self.precision.batch(batch))[0].float().cpu().numpy()
+        out = out.astype(np.float32)
         if not self.spec.has_mode:
             mode = self.spec.fixed_mode if self.spec.fixed_mode is not None else MODE_VISUAL
             out = np.concatenate([out, np.array([mode], dtype=np.float32)])

@@ -32,6 +32,7 @@ from backend.workflows.requests import MAX_ID, MAX_SEED, Problems, check_task, f
 from models.devices import DEVICES
 from models.errors import ModelsError
 from models.observations import ALL_KEYS, OBSERVATION_SETS, parse_observation_set, validate_keys
+from models.precision import PRECISIONS
 from models.profiles import PROFILES, TrainProfile, get_profile
 from sim.configs import ConfigError
 
@@ -93,6 +94,10 @@ class TrainRequest:
         metadata={"help": "continue the checkpoint of this earlier job", "cli": False},
     )
     device: str = field(default="auto", metadata={"help": "auto (CUDA if available), cpu, cuda"})
+    precision: str = field(
+        default="auto",
+        metadata={"help": "auto (bf16/fp16 on CUDA, fp32 on the CPU), fp32, bf16, fp16"},
+    )
 
     def __post_init__(self) -> None:
         p = Problems()
@@ -112,6 +117,8 @@ class TrainRequest:
             p.add("resume", f"must be true or false, got {self.resume!r}")
         if not isinstance(self.device, str) or self.device.split(":")[0] not in DEVICES:
             p.add("device", f"{self.device!r} is not a device; valid devices: {', '.join(DEVICES)}")
+        if self.precision not in PRECISIONS:
+            p.choice("precision", self.precision, PRECISIONS, "precision")
         p.raise_if_any(RequestError)
 
     def training_profile(self) -> TrainProfile:

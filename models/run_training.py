@@ -112,6 +112,7 @@ def train_from_store(
             "job_id": job_id,
         },
         device=request.device,
+        precision=request.precision,
     )
     if source is not None:
         trainer.resume(source)  # continues into a new folder: the source stays as it was

@@ -5,7 +5,8 @@ with one profile and seed. ``run`` calls ``progress`` after its first step, ever
 ``log_every`` steps and at the end, checks ``should_stop`` before, and within, every step (then undoes the half-done step,
 saves and raises TrainingCancelled), writes the
 checkpoint every ``checkpoint_every`` steps and at the end, and resumes from an existing
-checkpoint when asked.
+checkpoint when asked. ``precision`` (:mod:`models.precision`): mixed precision and the
+channels-last layout on CUDA, float32 on the CPU (the default ``auto``).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from models.devices import resolve_device
 from models.errors import CheckpointError, TrainingCancelled
 from models.network import PolicyNet, build_network
 from models.optim import make_optimizer, set_lr
+from models.precision import resolve_precision
 from models.profiles import TrainProfile
 
 log = logging.getLogger(__name__)
@@ -72,8 +74,11 @@ class Trainer:
         weights_path: Path | None = None,
         metadata: dict[str, Any] | None = None,
         device: str = "auto",
+        precision: str = "auto",
+        channels_last: bool | None = None,
     ) -> None:
         self.device = resolve_device(device)
+        self.precision = resolve_precision(precision, self.device, channels_last)
         self.dataset = dataset.to(self.device)
         self.profile = profile
         self.seed = seed
@@ -82,7 +87,9 @@ class Trainer:
         self.spec = profile.policy_spec(dataset.observations, dataset.has_mode, dataset.fixed_mode)
         self.net: PolicyNet = build_network(self.spec, profile.pretrained, weights_path)
         self.net.to(self.device)
+        self.precision.layout(self.net)
         self.optimizer = make_optimizer(self.net, profile)
+        self.scaler = self.precision.grad_scaler()
         self.step = 0
         self.metadata = {
             "seed": seed,
@@ -90,6 +97,7 @@ class Trainer:
             "episodes": [str(e) for e in dataset.episode_ids],
             "samples": len(dataset),
             "weights_source": self.net.weights_source,
+            "precision": self.precision.name,
             **(metadata or {}),
         }
         self.loss_curve: list[tuple[int, float]] = []
@@ -158,18 +166,27 @@ class Trainer:
             buffers = {k: b.clone() for k, b in self.net.named_buffers()}  # BN stats: small
             index = torch.from_numpy(self.rng.integers(0, n, size=p.batch_size)).to(self.device)
             obs, target = self.dataset.batch(index)
+            obs = self.precision.batch(obs)
             t1 = time.perf_counter()
             lr = p.lr_at(self.step)
             set_lr(self.optimizer, lr)
-            loss = loss_fn(self.net(obs), target)
+            with self.precision.autocast():
+                loss = loss_fn(self.net(obs).float(), target)
             if stop():  # a big step on a CPU takes seconds: also stop between its phases
                 self._abandon_step(buffers, rng_state)
             self.optimizer.zero_grad(set_to_none=True)
-            loss.backward()
+            scaler = self.scaler
+            (loss if scaler is None else scaler.scale(loss)).backward()
             if stop():
                 self._abandon_step(buffers, rng_state)
+            if scaler is not None:
+                scaler.unscale_(self.optimizer)  # clip the true gradients
             nn.utils.clip_grad_norm_(self.net.parameters(), p.grad_clip)
-            self.optimizer.step()
+            if scaler is None:
+                self.optimizer.step()
+            else:  # skips a step whose gradients overflowed float16, and adapts its scale
+                scaler.step(self.optimizer)
+                scaler.update()
             self.step += 1
             loss_value = float(loss.detach())  # also waits for the GPU: honest timings
             if not np.isfinite(loss_value):

@@ -120,3 +120,58 @@ def test_weight_decay_applies_to_weights_only():
         else:
             assert id(p) in ids_decay, name
     assert len(decay["params"]) + len(no_decay["params"]) == len(named)
+
+
+def test_mixed_precision_and_channels_last_train_and_give_a_float32_checkpoint(
+    tiny_profile, tiny_data, tmp_path
+):
+    """The GPU path's numerics on the CPU: bf16 autocast with channels-last convolutions
+    still overfits the tiny set, and its checkpoint loads as an ordinary float32 policy
+    whose outputs agree with the bf16 network's to bf16's precision."""
+    profile = tiny_profile.with_overrides(steps=100, lr_halve_at=60, log_every=10, weight_decay=0.0)
+    seen = []
+    trainer = Trainer(
+        tiny_data,
+        profile,
+        seed=0,
+        checkpoint_path=tmp_path / "c.pt",
+        device="cpu",
+        precision="bf16",
+        channels_last=True,
+    )
+    result = trainer.run(seen.append)
+    first, last = np.mean([p.loss for p in seen[:2]]), np.mean([p.loss for p in seen[-3:]])
+    assert last < first / 5, (first, last)
+    conv = next(p for p in trainer.net.parameters() if p.dim() == 4)
+    assert conv.is_contiguous(memory_format=torch.channels_last)
+    policy = Policy.from_checkpoint(result.checkpoint)  # the CPU's default: float32
+    assert policy.metadata["precision"] == "bf16" and policy.precision.name == "fp32"
+    assert all(p.dtype == torch.float32 for p in policy.net.parameters())
+    obs, _ = tiny_data.batch(torch.arange(8))
+    trainer.net.eval()
+    with torch.no_grad(), trainer.precision.autocast():
+        mixed = trainer.net(trainer.precision.batch(obs)).float()
+    with torch.no_grad():
+        full = policy.net(obs)
+    assert torch.allclose(mixed, full, atol=0.05, rtol=0.05)
+    bf16_policy = Policy.from_checkpoint(result.checkpoint, precision="bf16")
+    step = {
+        k: (v[0].permute(1, 2, 0).numpy() if v.dtype == torch.uint8 else v[0].numpy())
+        for k, v in obs.items()
+    }
+    act = bf16_policy.act(step)
+    assert act.dtype == np.float32 and np.allclose(act[:6], full[0, :6].numpy(), atol=0.05)
+
+
+def test_a_precision_that_cannot_run_is_refused_with_what_can():
+    from models.errors import ModelsError
+    from models.precision import resolve_precision
+    from models.request import RequestError, TrainRequest
+
+    with pytest.raises(ModelsError, match="unknown precision 'fp8'; valid: auto, fp32, bf16, fp16"):
+        resolve_precision("fp8", torch.device("cpu"))
+    with pytest.raises(ModelsError, match=r"'fp16' needs a CUDA device.*use 'bf16' or 'fp32'"):
+        resolve_precision("fp16", torch.device("cpu"))
+    assert resolve_precision("auto", torch.device("cpu")).name == "fp32"
+    with pytest.raises(RequestError, match=r"precision.*valid precisions: auto, fp32, bf16, fp16"):
+        TrainRequest(dataset="d", precision="half")

@@ -83,7 +83,16 @@ def test_bench_train_prints_one_json_object_last(capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert "samples/s" in lines[1]
     result = json.loads(lines[-1])
-    assert set(result["profiles"]["cpu-small"]) == {"samples_per_s", "loader_share", "inference_ms"}
+    cpu_small = result["profiles"]["cpu-small"]
+    assert {"samples_per_s", "loader_share", "inference_ms"} <= set(cpu_small)
+    assert cpu_small["precision"] == "fp32" and cpu_small["channels_last"] is False  # CPU
+
+
+def test_bench_train_refuses_a_precision_the_device_cannot_run(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["bench", "train", "--precision", "fp16"])
+    assert exit_.value.code == 2
+    assert "fp16 needs --device cuda" in capsys.readouterr().err
 
 
 def test_reruns_never_overwrite_and_resume_continues_a_stopped_run(data_dir):
