@@ -114,8 +114,8 @@ class FrameDrawer:
         ``indentation`` (rows, cols) m on a grid spanning the image brightens the imprint."""
         c = self.config
         base: np.ndarray = self.tactile_base
-        if indentation is not None:
-            indentation = np.nan_to_num(indentation, nan=0.0, posinf=0.0, neginf=0.0)
+        if indentation is not None and not np.isfinite(indentation).all():
+            indentation = np.where(np.isfinite(indentation), indentation, 0.0)
         if indentation is not None and c.contact_shading > 0 and indentation.max() > 0:
             w = cv2.resize(indentation.astype(np.float32), (c.width, c.height))
             gain = 1.0 + c.contact_shading * np.tanh(w * (1.0 / c.shading_depth_m))
