@@ -27,6 +27,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from sim.configs import ConfigError
 
 log = logging.getLogger(__name__)
@@ -52,6 +54,13 @@ class BenchStoreConfig:
     )
     sts_noise: float = field(
         default=1.5, metadata={"help": "sensor noise std added to STS frames (grey levels)"}
+    )
+    frames: Literal["synthetic", "twin"] = field(
+        default="synthetic",
+        metadata={
+            "help": "synthetic (deterministic, instant) or twin: the frames of scripted demos "
+            "recorded on the twin first (a few seconds)"
+        },
     )
     data: Path | None = field(
         default=None, metadata={"help": "data folder (default: $STS_STUDIO_DATA)"}
@@ -79,8 +88,11 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
     from backend import store as st
     from backend.workflows.bench_frames import sts_frame, wrist_frame
 
-    wrist = [wrist_frame(i) for i in range(config.steps)]
-    sts = [sts_frame(i, noise=config.sts_noise) for i in range(config.steps)]
+    if config.frames == "twin":
+        wrist, sts = twin_frames(config.steps, folder / "twin")
+    else:
+        wrist = [wrist_frame(i) for i in range(config.steps)]
+        sts = [sts_frame(i, noise=config.sts_noise) for i in range(config.steps)]
     pose = [0.45, 0.02, 0.31, 0.0, 1.0, 0.0, 0.0]
     joints = [0.0, -0.4, 0.0, -2.1, 0.0, 1.9, 0.8]
     with st.Store.open(
@@ -154,6 +166,37 @@ def measure(config: BenchStoreConfig, folder: Path) -> dict[str, Any]:
         "steps": config.steps,
         "db_bytes": sum(p.stat().st_size for p in folder.iterdir() if p.is_file()),
     }
+
+
+def twin_frames(steps: int, folder: Path) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """(wrist, STS) frames, ``steps`` of each, from scripted GlassKnobOpen demos recorded on
+    the twin through the rig into a scratch store in ``folder`` (both cameras lossless
+    there, so that the bench encodes the frames as rendered)."""
+    from backend import store as st
+    from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos
+
+    wrist: list[np.ndarray] = []
+    sts: list[np.ndarray] = []
+    with st.Store.open_in(folder, wrist_format="zstd") as store:
+        rig = HeadlessRig(store=store)
+        try:
+            seed = 0
+            while len(sts) < steps:
+                (result,) = collect_demos(rig, "GlassKnobOpen", range(seed, seed + 1))
+                seed += 1
+                if result.episode_id is None:
+                    continue
+                for step in st.get_steps(store, episode_id=result.episode_id, images=True):
+                    w, f = step.images.get("wrist"), step.images.get("sts")
+                    if isinstance(w, np.ndarray) and isinstance(f, np.ndarray):
+                        wrist.append(w)
+                        sts.append(f)
+                if seed > 20:
+                    raise RuntimeError("the twin's scripted demos recorded no frames")
+        finally:
+            rig.close()
+    return wrist[:steps], sts[:steps]
 
 
 def _pages_used(store: Any) -> int:

@@ -25,6 +25,22 @@ def test_bench_store_prints_a_table_and_one_json_line(
     assert list((tmp_path / "bench").iterdir()) == []  # scratch database removed
 
 
+def test_bench_store_on_the_twins_frames_in_both_lossless_layouts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--frames twin records a scripted demo first and stores its frames; the zstd layout
+    keeps them no larger than PNG (the twin's noisy frames: about 6 % smaller)."""
+    sizes = {}
+    for fmt in ("png", "zstd"):
+        args = ["bench", "store", "--frames", "twin", "--sts-format", fmt, "--steps", "12"]
+        assert main([*args, "--repeats", "1", "--json", "--data", str(tmp_path)]) == 0
+        figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert figures["config"]["frames"] == "twin" and figures["steps"] == 12
+        sizes[fmt] = figures["sts_frame_bytes"]
+    assert 20_000 < sizes["zstd"] < sizes["png"]
+    assert list((tmp_path / "bench").iterdir()) == []
+
+
 def test_bench_store_rejects_bad_options(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["bench", "store", "--steps", "0"])
