@@ -14,6 +14,7 @@ for poses, objects for settings); poses are ``[x, y, z, qw, qx, qy, qz]``
 from __future__ import annotations
 
 import logging
+import sqlite3
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -195,27 +196,52 @@ ALTER TABLE steps ADD COLUMN sts_reference TEXT;
 # table of a store of some GB to widen one would take minutes and twice the disk; the
 # constraint is widened in the schema text instead, the way SQLite's documentation
 # gives for loosening a CHECK ("Making Other Kinds Of Table Schema Changes"): no row
-# that passed the old check can fail the new one.
+# that passed the old check can fail the new one. Where SQLite refuses that (a build in
+# defensive mode forbids writing the schema), the table is rebuilt instead.
 _FRAMES_CHECK_V1 = "CHECK (format IN ('png', 'jpeg'))"
 _FRAMES_CHECK_V5 = "CHECK (format IN ('png', 'jpeg', 'zstd'))"
 
 
-def _v5(db: sqlite_utils.Database) -> None:
+def _v5(db: sqlite_utils.Database, *, in_place: bool = True) -> None:
     (sql,) = db.execute(
         "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'frames'"
     ).fetchone()
     if _FRAMES_CHECK_V1 not in sql:
         raise SchemaError(f"the frames table's format check is not the one schema 4 made: {sql}")
-    (version,) = db.execute("PRAGMA schema_version").fetchone()
-    db.execute("PRAGMA writable_schema = ON")
-    try:
-        db.execute(
-            "UPDATE sqlite_master SET sql = ? WHERE type = 'table' AND name = 'frames'",
-            (sql.replace(_FRAMES_CHECK_V1, _FRAMES_CHECK_V5),),
+    widened = sql.replace(_FRAMES_CHECK_V1, _FRAMES_CHECK_V5)
+    if in_place:
+        (version,) = db.execute("PRAGMA schema_version").fetchone()
+        try:
+            db.execute("PRAGMA writable_schema = ON")
+            db.execute(
+                "UPDATE sqlite_master SET sql = ? WHERE type = 'table' AND name = 'frames'",
+                (widened,),
+            )
+            db.execute(f"PRAGMA schema_version = {int(version) + 1}")  # connections reload
+            return
+        except sqlite3.DatabaseError as exc:
+            log.info("store: the schema cannot be written in place (%s); rebuilding frames", exc)
+        finally:
+            db.execute("PRAGMA writable_schema = OFF")
+    _rebuild_frames(db, widened)
+
+
+def _rebuild_frames(db: sqlite_utils.Database, table_sql: str) -> None:
+    """Replace the frames table by one made from ``table_sql``, rows, indexes and triggers
+    kept (SQLite's 12-step procedure, inside the migration's transaction)."""
+    extras = [
+        r[0]
+        for r in db.execute(
+            "SELECT sql FROM sqlite_master WHERE tbl_name = 'frames' AND type IN"
+            " ('index', 'trigger') AND sql IS NOT NULL"
         )
-        db.execute(f"PRAGMA schema_version = {int(version) + 1}")  # connections reload it
-    finally:
-        db.execute("PRAGMA writable_schema = OFF")
+    ]
+    db.execute(table_sql.replace("CREATE TABLE frames", "CREATE TABLE frames_v5", 1))
+    db.execute("INSERT INTO frames_v5 SELECT * FROM frames")
+    db.execute("DROP TABLE frames")  # its triggers go with it; nothing references it
+    db.execute("ALTER TABLE frames_v5 RENAME TO frames")
+    for statement in extras:
+        db.execute(statement)
 
 
 @dataclass(frozen=True)

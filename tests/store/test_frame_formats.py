@@ -98,3 +98,57 @@ def test_a_schema_4_store_keeps_its_png_frames_and_records_zstd_ones(store_path:
                 "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels,"
                 " data) VALUES (1, 0, 'wrist', 'gif', 1, 1, 1, x'00')"
             )
+
+
+def test_where_sqlite_will_not_write_its_schema_the_frames_table_is_rebuilt(
+    store_path: Path,
+) -> None:
+    """The fallback of the schema-5 migration (a defensive-mode SQLite refuses to write
+    its schema): the frames table is rebuilt with its rows, its unique key and its
+    guards."""
+    store_path.parent.mkdir(parents=True)
+    conn = sqlite3.connect(store_path, isolation_level=None)
+    db = sqlite_utils.Database(conn)
+    schema.migrate(db, path=store_path, upto=4)
+    db.execute(
+        "INSERT INTO episodes (kind, task, status, created_at) VALUES ('raw', 'GlassKnobOpen',"
+        " 'recording', '2026-01-01T00:01:00Z')"
+    )
+    png = images.encode(sts_image(1), "png")
+    db.execute(
+        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
+        " VALUES (1, 0, 'sts', 'png', 120, 212, 3, ?)",
+        (png.data,),
+    )
+    db.execute("BEGIN IMMEDIATE")
+    schema._v5(db, in_place=False)
+    db.execute("PRAGMA user_version = 5")
+    db.execute("COMMIT")
+    zstd = images.encode(sts_image(2), "zstd")
+    db.execute(
+        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
+        " VALUES (1, 1, 'sts', 'zstd', 120, 212, 3, ?)",
+        (zstd.data,),
+    )
+    with pytest.raises(sqlite3.IntegrityError):  # the unique key came along
+        db.execute(
+            "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels,"
+            " data) VALUES (1, 1, 'sts', 'zstd', 120, 212, 3, x'00')"
+        )
+    with pytest.raises(sqlite3.DatabaseError, match="recorded frames never change"):
+        db.execute("UPDATE frames SET idx = 7 WHERE idx = 0")
+    db.execute("UPDATE episodes SET status = 'complete', step_count = 0 WHERE id = 1")
+    with pytest.raises(sqlite3.DatabaseError, match="only be added to an episode that is"):
+        db.execute(
+            "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels,"
+            " data) VALUES (1, 2, 'sts', 'zstd', 120, 212, 3, x'00')"
+        )
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    conn.close()
+    with st.Store.open(store_path) as store:
+        got = {
+            i: images.decode(st.get_frame(store, episode_id=1, index=i, camera="sts").data)
+            for i in (0, 1)
+        }
+        np.testing.assert_array_equal(got[0], sts_image(1))
+        np.testing.assert_array_equal(got[1], sts_image(2))
