@@ -12,17 +12,13 @@ about 1.5 grey levels per pixel), which no lossless coder removes, so PNG saves 
 about 40 % of the raw size and spends most of a read inflating. Measured on this 2-core
 machine, per frame (PNG as the store wrote it: SUB filter, deflate 1):
 
-==============================  ====================  ====================
-frames                          PNG                   zstd (this layout)
-==============================  ====================  ====================
-twin demo and replay, 147       45.7 KB, dec 0.50 ms  43.1 KB, dec 0.16 ms
-twin calibration run, 155       46.4 KB, dec 0.59 ms  43.7 KB, dec 0.13 ms
-``bench store``'s synthetic 120   50.6 KB, dec 0.54 ms  52.0 KB, dec 0.12 ms
-==============================  ====================  ====================
+- twin demo and replay, 147 frames: PNG 45.7 KB decoded in 0.50 ms; zstd 43.1 KB, 0.16 ms;
+- twin calibration run, 155 frames: PNG 46.4 KB, 0.59 ms; zstd 43.7 KB, 0.13 ms;
+- ``bench store``'s synthetic frames, 120: PNG 50.6 KB, 0.54 ms; zstd 52.0 KB, 0.12 ms.
 
-Encoding takes 0.9-1.1 ms against PNG's 1.1-1.3. zstd's level 5 is the smallest level
-that finds what it finds: level 1 gives 46.1 KB on the twin's frames (0.4 ms), level 6
-the same 43.1 KB as 5 (1.7 ms). Of the row filters whose inverse is a few whole-array
+Encoding takes 0.9-1.1 ms against PNG's 1.1-1.3. Level 5 is the lowest zstd level that
+reaches this size: level 1 gives 46.1 KB on the twin's frames (in 0.4 ms), level 6 the
+same 43.1 KB as level 5 but in 1.7 ms. Of the row filters whose inverse is a few whole-array
 operations, "up" decodes fastest; "a + b - c" (the gradient) gives 40 KB but takes 0.1
 ms longer to undo. Lossy codecs move the STS pipeline's F~ by more than the 1 % its
 frames must keep (``sts-studio bench codecs``).
