@@ -126,9 +126,10 @@ def _decode_all(frames: dict[int, dict[str, Any]]) -> Callable[[], None]:
     for them and replaces each by its decoded array, in place.
 
     The pool's threads take one share of the frames each (a run of whole steps, so
-    every share holds each camera's frames alike), not a frame at a time: a frame decodes in 0.1-0.2 ms, about what handing one over costs
-    (measured on 240 frames of ``bench store``: 34-38 ms a frame at a time, 28 ms in
-    two shares, 37 ms in this thread alone)."""
+    that every share holds both cameras' frames alike), not a frame at a time: a frame
+    decodes in 0.1-0.2 ms, about what handing one over costs (measured on 240 frames of
+    ``bench store``: 34-38 ms a frame at a time, 28 ms in two shares, 37 ms in this
+    thread alone)."""
     items = [(d, cam, ch, data) for d in frames.values() for cam, (ch, data) in d.items()]
     if len(items) < _PARALLEL_FROM:
         decoded = [decode(data, ch) for _d, _cam, ch, data in items]
