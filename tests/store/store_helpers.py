@@ -60,3 +60,42 @@ def record(
         )
     reason = "slipped off the handle" if outcome == "failure" else None
     return st.finish_episode(store, episode_id=ep.id, outcome=outcome, failure_reason=reason)
+
+
+def old_store_file(path, version: int):
+    """A store file as a studio of schema ``version`` left it, holding one episode (id 1)
+    still recording; returns ``(connection, sqlite_utils.Database)`` in autocommit."""
+    import sqlite3
+
+    import sqlite_utils
+
+    from backend.store import schema
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    conn = sqlite3.connect(path, isolation_level=None)
+    db = sqlite_utils.Database(conn)
+    schema.migrate(db, path=path, upto=version)
+    db.execute(
+        "INSERT INTO episodes (kind, task, status, created_at) VALUES ('raw', 'GlassKnobOpen',"
+        " 'recording', '2026-01-01T00:01:00Z')"
+    )
+    return conn, db
+
+
+def insert_frame(db, idx: int, fmt: str, data: bytes, camera: str = "sts") -> None:
+    """A frame of episode 1, straight into the frames table (120 x 212 x 3)."""
+    db.execute(
+        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
+        " VALUES (1, ?, ?, ?, 120, 212, 3, ?)",
+        (idx, camera, fmt, data),
+    )
+
+
+def insert_step(db, idx: int = 0, sts_mode: str = "tactile") -> None:
+    """A step of episode 1 with only the columns every schema has, straight into SQL."""
+    pose = "[0.5,0,0.4,1,0,0,0]"
+    db.execute(
+        "INSERT INTO steps (episode_id, idx, t, measured_pose, desired_pose, sts_mode)"
+        " VALUES (1, ?, ?, ?, ?, ?)",
+        (idx, 0.1 * idx, pose, pose, sts_mode),
+    )

@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import sqlite_utils
-from store_helpers import record, sts_image
+from store_helpers import insert_frame, insert_step, old_store_file, record, sts_image
 
 from backend import store as st
 from backend.store import images, schema
@@ -54,32 +53,12 @@ def test_bad_zstd_bytes_are_refused_with_what_is_wrong() -> None:
 
 
 def test_a_schema_4_store_keeps_its_png_frames_and_records_zstd_ones(store_path: Path) -> None:
-    store_path.parent.mkdir(parents=True)
     other = store_path  # a file as a schema-4 studio left it, with a PNG episode
-    conn = sqlite3.connect(other, isolation_level=None)
-    v4 = sqlite_utils.Database(conn)
-    schema.migrate(v4, path=other, upto=4)
-    png = images.encode(sts_image(0), "png")
-    v4.execute(
-        "INSERT INTO episodes (kind, task, status, created_at) VALUES ('raw', 'GlassKnobOpen',"
-        " 'recording', '2026-01-01T00:01:00Z')"
-    )
-    pose = "[0.5,0,0.4,1,0,0,0]"
-    v4.execute(
-        "INSERT INTO steps (episode_id, idx, t, measured_pose, desired_pose, sts_mode)"
-        " VALUES (1, 0, 0.0, ?, ?, 'tactile')",
-        (pose, pose),
-    )
-    v4.execute(
-        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
-        " VALUES (1, 0, 'sts', 'png', 120, 212, 3, ?)",
-        (png.data,),
-    )
+    conn, v4 = old_store_file(other, 4)
+    insert_step(v4)
+    insert_frame(v4, 0, "png", images.encode(sts_image(0), "png").data)
     with pytest.raises(sqlite3.IntegrityError):  # schema 4 knew PNG and JPEG only
-        v4.execute(
-            "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
-            " VALUES (1, 0, 'wrist', 'zstd', 120, 212, 3, x'00')"
-        )
+        insert_frame(v4, 0, "zstd", b"\x00", camera="wrist")
     v4.execute("UPDATE episodes SET status = 'complete', step_count = 1 WHERE id = 1")
     conn.close()
 
@@ -106,43 +85,20 @@ def test_where_sqlite_will_not_write_its_schema_the_frames_table_is_rebuilt(
     """The fallback of the schema-5 migration (a defensive-mode SQLite refuses to write
     its schema): the frames table is rebuilt with its rows, its unique key and its
     guards."""
-    store_path.parent.mkdir(parents=True)
-    conn = sqlite3.connect(store_path, isolation_level=None)
-    db = sqlite_utils.Database(conn)
-    schema.migrate(db, path=store_path, upto=4)
-    db.execute(
-        "INSERT INTO episodes (kind, task, status, created_at) VALUES ('raw', 'GlassKnobOpen',"
-        " 'recording', '2026-01-01T00:01:00Z')"
-    )
-    png = images.encode(sts_image(1), "png")
-    db.execute(
-        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
-        " VALUES (1, 0, 'sts', 'png', 120, 212, 3, ?)",
-        (png.data,),
-    )
+    conn, db = old_store_file(store_path, 4)
+    insert_frame(db, 0, "png", images.encode(sts_image(1), "png").data)
     db.execute("BEGIN IMMEDIATE")
     schema._v5(db, in_place=False)
     db.execute("PRAGMA user_version = 5")
     db.execute("COMMIT")
-    zstd = images.encode(sts_image(2), "zstd")
-    db.execute(
-        "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels, data)"
-        " VALUES (1, 1, 'sts', 'zstd', 120, 212, 3, ?)",
-        (zstd.data,),
-    )
+    insert_frame(db, 1, "zstd", images.encode(sts_image(2), "zstd").data)
     with pytest.raises(sqlite3.IntegrityError):  # the unique key came along
-        db.execute(
-            "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels,"
-            " data) VALUES (1, 1, 'sts', 'zstd', 120, 212, 3, x'00')"
-        )
+        insert_frame(db, 1, "zstd", b"\x00")
     with pytest.raises(sqlite3.DatabaseError, match="recorded frames never change"):
         db.execute("UPDATE frames SET idx = 7 WHERE idx = 0")
     db.execute("UPDATE episodes SET status = 'complete', step_count = 0 WHERE id = 1")
     with pytest.raises(sqlite3.DatabaseError, match="only be added to an episode that is"):
-        db.execute(
-            "INSERT INTO frames (episode_id, idx, camera, format, height, width, channels,"
-            " data) VALUES (1, 2, 'sts', 'zstd', 120, 212, 3, x'00')"
-        )
+        insert_frame(db, 2, "zstd", b"\x00")
     assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     conn.close()
     with st.Store.open(store_path) as store:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 import sqlite_utils
+from store_helpers import insert_step, old_store_file
 
 from backend import store as st
 from backend.store import schema
@@ -56,20 +57,8 @@ def test_an_older_file_is_migrated_and_keeps_its_episodes(store_path: Path) -> N
 
 
 def test_steps_recorded_before_schema_4_read_without_an_sts_reference(store_path: Path) -> None:
-    store_path.parent.mkdir(parents=True)
-    conn = sqlite3.connect(store_path, isolation_level=None)
-    old = sqlite_utils.Database(conn)
-    schema.migrate(old, path=store_path, upto=3)
-    old.execute(
-        "INSERT INTO episodes (kind, task, status, created_at) VALUES ('raw', 'GlassKnobOpen',"
-        " 'recording', '2026-01-01T00:01:00Z')"
-    )
-    pose = "[0.5,0,0.4,1,0,0,0]"
-    old.execute(
-        "INSERT INTO steps (episode_id, idx, t, measured_pose, desired_pose, sts_mode)"
-        " VALUES (1, 0, 0.0, ?, ?, 'tactile')",
-        (pose, pose),
-    )
+    conn, old = old_store_file(store_path, 3)
+    insert_step(old)
     old.execute("UPDATE episodes SET status = 'complete', step_count = 1 WHERE id = 1")
     conn.close()
     with st.Store.open(store_path) as store:
