@@ -17,8 +17,9 @@ whatever the precision it was trained in. On CUDA the network and its image batc
 also channels-last (NHWC), the layout cuDNN's tensor-core convolutions run in.
 
 Pinned host memory is not used: a training run moves the whole uint8 sample cache to
-the GPU once (:meth:`models.dataset.SampleDataset.to`; the paper profile's 20 demos are
-about 10 MB) and gathers each batch there, so no batch crosses the bus.
+the GPU once (:meth:`models.dataset.SampleDataset.to`; 20 demos of about 70 steps with
+two 212 x 120 images a step are about 0.2 GB) and gathers each batch there, so no batch
+crosses the bus.
 """
 
 from __future__ import annotations
