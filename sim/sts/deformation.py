@@ -181,10 +181,8 @@ class DeformationModel:
         # only the rays that can count are cast (the real-matched camera: 660 of 1344)
         self._cast = np.flatnonzero(self.on_membrane)
         self._cast_dirs = np.ascontiguousarray(self.ray_dirs_tool[self._cast])
-        self._cast_geomid = np.zeros(len(self._cast), np.int32)
-        self._cast_dist = np.zeros(len(self._cast))
-        self._geomid = np.full(len(self.cells), -1, np.int32)
-        self._dist = np.full(len(self.cells), -1.0)
+        self._geomid = np.zeros(len(self._cast), np.int32)
+        self._dist = np.zeros(len(self._cast))
         # dot grid: regular in px at rest, on the rest membrane plane
         x0 = (c.width - 1 - (c.dot_cols - 1) * c.dot_pitch_px) / 2
         y0 = (c.height - 1 - (c.dot_rows - 1) * c.dot_pitch_px) / 2
@@ -238,19 +236,17 @@ class DeformationModel:
         trot = data.site_xmat[self.geo.site_id].reshape(3, 3)
         cam_world = data.cam_xpos[self.geo.camera_id]
         vec = (self._cast_dirs @ trot.T).ravel()
+        z = np.full(len(self.cells), np.inf)  # a ray not cast sees nothing
         if len(self._cast):
             mujoco.mj_multiRay(
                 self.model, data, cam_world, vec, self.geomgroup, 1, -1,
-                self._cast_geomid, self._cast_dist, None, len(self._cast), self.cutoff,
+                self._geomid, self._dist, None, len(self._cast), self.cutoff,
             )  # fmt: skip
-        self._geomid[self._cast] = self._cast_geomid  # the rest stay -1: no hit
-        self._dist[self._cast] = self._cast_dist
-        hit = (self._geomid >= 0) & (self._dist >= 0) & (self._dist <= self.cutoff)
-        hit &= np.isfinite(self._dist)
-        if self.config.rays_on_membrane_only:
-            hit &= self.on_membrane
-        z = self.geo.cam_in_tool_pos[2] + self._dist * self.ray_dirs_tool[:, 2]
-        return np.where(hit, z, np.inf)
+            hit = (self._geomid >= 0) & (self._dist >= 0) & (self._dist <= self.cutoff)
+            hit &= np.isfinite(self._dist)
+            rays = self._cast[hit]
+            z[rays] = self.geo.cam_in_tool_pos[2] + self._dist[hit] * self.ray_dirs_tool[rays, 2]
+        return z
 
     def solve(self, data: mujoco.MjData, wrench: PadWrench) -> Deformation:
         c = self.config
