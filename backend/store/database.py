@@ -23,6 +23,7 @@ import sqlite_utils
 
 from backend.store import recovery, schema
 from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClosed
+from backend.store.images import LOSSLESS
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +31,7 @@ DEFAULT_FILE_NAME = "studio.db"
 WristFormat = Literal["jpeg", "png", "zstd"]
 StsFormat = Literal["zstd", "png"]
 WRIST_FORMATS: tuple[str, ...] = ("jpeg", "png", "zstd")
-STS_FORMATS: tuple[str, ...] = ("zstd", "png")
+STS_FORMATS: tuple[str, ...] = LOSSLESS  # the markers matter: never lossy
 
 
 class Store:

@@ -181,19 +181,19 @@ def twin_frames(steps: int, folder: Path) -> tuple[list[np.ndarray], list[np.nda
     with st.Store.open_in(folder, wrist_format="zstd") as store:
         rig = HeadlessRig(store=store)
         try:
-            seed = 0
-            while len(sts) < steps:
+            for seed in range(20):
+                if len(sts) >= steps:
+                    break
                 (result,) = collect_demos(rig, "GlassKnobOpen", range(seed, seed + 1))
-                seed += 1
                 if result.episode_id is None:
-                    continue
+                    continue  # a demo the twin failed
                 for step in st.get_steps(store, episode_id=result.episode_id, images=True):
                     w, f = step.images.get("wrist"), step.images.get("sts")
                     if isinstance(w, np.ndarray) and isinstance(f, np.ndarray):
                         wrist.append(w)
                         sts.append(f)
-                if seed > 20:
-                    raise RuntimeError("the twin's scripted demos recorded no frames")
+            if len(sts) < steps:
+                raise RuntimeError(f"20 scripted demos gave {len(sts)} of {steps} frames")
         finally:
             rig.close()
     return wrist[:steps], sts[:steps]
