@@ -1,12 +1,17 @@
-"""Shared test set-up: software EGL for MuJoCo and one torch thread per test process."""
+"""Shared test set-up: the checkout on sys.path, software EGL for MuJoCo and one torch thread per test process."""
 
 from __future__ import annotations
 
 import faulthandler
 import os
 import sys
+from pathlib import Path
 
-from sim.render_env import apply_render_defaults
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # ``tests.fakes`` etc. import however pytest is started
+    sys.path.insert(0, str(ROOT))
+
+from sim.render_env import apply_render_defaults  # noqa: E402
 
 apply_render_defaults()
 os.environ.setdefault("STS_STUDIO_LOG", "WARNING")

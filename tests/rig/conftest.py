@@ -2,19 +2,14 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:  # so ``tests.fakes`` imports however pytest is started
-    sys.path.insert(0, str(ROOT))
-
-from backend import store as st  # noqa: E402
-from backend.rig.rig import Rig, RigConfig  # noqa: E402
-from tests.fakes.fake_panda import FakePanda  # noqa: E402
+from backend import store as st
+from backend.rig.rig import Rig, RigConfig
+from tests.fakes.fake_panda import FakePanda
 
 
 @pytest.fixture
