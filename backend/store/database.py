@@ -28,6 +28,8 @@ from backend.store.images import LOSSLESS
 log = logging.getLogger(__name__)
 
 DEFAULT_FILE_NAME = "studio.db"
+#: the most of a store file SQLite maps into memory for reading (see ``Store._connect``)
+MMAP_BYTES = 1 << 30
 WristFormat = Literal["jpeg", "png", "zstd"]
 StsFormat = Literal["zstd", "png"]
 WRIST_FORMATS: tuple[str, ...] = ("jpeg", "png", "zstd")
@@ -145,6 +147,10 @@ class Store:
         conn.execute(f"PRAGMA busy_timeout = {int(self.busy_timeout_s * 1000)}")
         conn.execute("PRAGMA foreign_keys = ON")
         conn.execute("PRAGMA synchronous = NORMAL")
+        # reads map the file instead of copying each page through read(): fetching a
+        # 120-step episode's 240 frames (6.8 MB) took 3.8 ms instead of 5.2-6.6 (bench
+        # store's episode, this 2-core machine); the map is address space, not memory
+        conn.execute(f"PRAGMA mmap_size = {MMAP_BYTES}")
         return sqlite_utils.Database(conn, execute_plugins=False)
 
     @property
