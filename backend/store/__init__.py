@@ -43,6 +43,7 @@ from backend.store.episodes import (
 from backend.store.errors import (
     Conflict,
     EpisodeClosed,
+    EpisodePurged,
     InvalidValue,
     ModelNotFound,
     NoActiveCalibration,
@@ -63,6 +64,16 @@ from backend.store.jobs import (
     update_job,
 )
 from backend.store.models import get_model, list_models, register_model
+from backend.store.purge import (
+    PurgeCandidate,
+    PurgeResult,
+    StoreUsage,
+    VacuumResult,
+    purge_candidates,
+    purge_episodes,
+    store_usage,
+    vacuum,
+)
 from backend.store.recording import abort_episode, append_step, begin_episode, finish_episode
 from backend.store.records import Calibration, Dataset, Episode, Frame, Job, Model, Page, Step
 from backend.store.recovery import INTERRUPTED, recover_interrupted
@@ -79,6 +90,7 @@ __all__ = [
     "Episode",
     "EpisodeClosed",
     "EpisodeFilter",
+    "EpisodePurged",
     "Frame",
     "InvalidValue",
     "Job",
@@ -88,6 +100,8 @@ __all__ = [
     "NoActiveCalibration",
     "NotFound",
     "Page",
+    "PurgeCandidate",
+    "PurgeResult",
     "SchemaError",
     "SchemaTooNew",
     "Step",
@@ -95,6 +109,8 @@ __all__ = [
     "StoreBusy",
     "StoreClosed",
     "StoreError",
+    "StoreUsage",
+    "VacuumResult",
     "abort_episode",
     "activate_calibration",
     "active_calibration",
@@ -125,11 +141,15 @@ __all__ = [
     "list_episodes",
     "list_jobs",
     "list_models",
+    "purge_candidates",
+    "purge_episodes",
     "recover_interrupted",
     "register_model",
     "request_cancel",
     "require_active_calibration",
     "resolve_dataset",
     "restore_episode",
+    "store_usage",
     "update_job",
+    "vacuum",
 ]

@@ -15,7 +15,7 @@ from typing import Any
 
 from backend.store import values as v
 from backend.store.database import Store
-from backend.store.errors import InvalidValue, NotFound
+from backend.store.errors import EpisodePurged, InvalidValue, NotFound
 
 
 @dataclass(frozen=True)
@@ -80,11 +80,13 @@ def correct_switch_step(
     recorded = recorded_switch_step(store, episode_id=episode_id)
     with store.write() as db:
         row = db.execute(
-            "SELECT kind, step_count FROM episodes WHERE id = ?", (episode_id,)
+            "SELECT kind, step_count, purged_at FROM episodes WHERE id = ?", (episode_id,)
         ).fetchone()
         if row is None:
             raise NotFound("episode", episode_id)
-        kind, count = row
+        kind, count, purged_at = row
+        if purged_at is not None:
+            raise EpisodePurged(episode_id, purged_at)
         if kind != "replay":
             raise InvalidValue(
                 "episode_id", f"episode {episode_id} is a {kind}; only replays have a mode switch"

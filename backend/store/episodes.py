@@ -24,7 +24,7 @@ log = logging.getLogger(__name__)
 _COLUMNS = (
     "id, kind, task, parent_id, start_joints, start_tool_pose, seed, settings, calibration_id,"
     " policy_id, outcome, failure_reason, labels, notes, review, status, abort_reason,"
-    " deleted_reason, created_at, ended_at, step_count"
+    " deleted_reason, created_at, ended_at, step_count, deleted_at, purged_at"
 )
 _ORDER_SQL = {
     "newest": "id DESC",
@@ -120,6 +120,8 @@ def episode_from_row(row: Any) -> Episode:
         created_at=r["created_at"],
         ended_at=r["ended_at"],
         step_count=r["step_count"],
+        deleted_at=r["deleted_at"],
+        purged_at=r["purged_at"],
     )
 
 
@@ -247,8 +249,9 @@ def delete_episode(store: Store, *, episode_id: int, reason: str) -> Episode:
         if row["status"] == "deleted":
             raise Conflict(f"episode {episode_id} is already deleted ({row['deleted_reason']})")
         db.execute(
-            "UPDATE episodes SET status = 'deleted', deleted_reason = ? WHERE id = ?",
-            (reason, episode_id),
+            "UPDATE episodes SET status = 'deleted', deleted_reason = ?, deleted_at = ?"
+            " WHERE id = ?",
+            (reason, v.now_iso(), episode_id),
         )
     log.info("episode %d deleted: %s", episode_id, reason)
     return get_episode(store, episode_id=episode_id)
@@ -262,9 +265,14 @@ def restore_episode(store: Store, *, episode_id: int) -> Episode:
             raise Conflict(
                 f"episode {episode_id} is {row['status']}, not deleted; nothing to restore"
             )
+        if row["purged_at"] is not None:
+            raise Conflict(
+                f"episode {episode_id} was purged on {row['purged_at']}: its steps and frames "
+                "are gone, so it cannot be restored"
+            )
         status = "aborted" if row["abort_reason"] is not None else "complete"
         db.execute(
-            "UPDATE episodes SET status = ?, deleted_reason = NULL WHERE id = ?",
+            "UPDATE episodes SET status = ?, deleted_reason = NULL, deleted_at = NULL WHERE id = ?",
             (status, episode_id),
         )
     return get_episode(store, episode_id=episode_id)

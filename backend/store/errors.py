@@ -1,8 +1,9 @@
 """Errors raised by the episode store.
 
 The HTTP layer maps them by class: :class:`NotFound` -> 404,
-:class:`InvalidValue` -> 422, :class:`Conflict` -> 409. Every message names
-what was wrong and, where there is a short list, what would be valid.
+:class:`InvalidValue` -> 422, :class:`Conflict` -> 409 (:class:`EpisodePurged` ->
+410). Every message names what was wrong and, where there is a short list, what would
+be valid.
 """
 
 from __future__ import annotations
@@ -49,6 +50,19 @@ class EpisodeClosed(Conflict):
         super().__init__(
             f"episode {episode_id} is {status}, not recording; committed episodes never change "
             "(only labels, notes, the review flag and soft delete)"
+        )
+
+
+class EpisodePurged(Conflict):
+    """The steps or frames of a purged episode were asked for (HTTP 410): they are gone;
+    the episode's row (labels, lineage) is all that is left."""
+
+    def __init__(self, episode_id: int, purged_at: str) -> None:
+        self.episode_id = episode_id
+        self.purged_at = purged_at
+        super().__init__(
+            f"episode {episode_id} was purged on {purged_at}: its steps and frames were "
+            "removed; only its row (labels, lineage) is left"
         )
 
 

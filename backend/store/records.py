@@ -52,6 +52,10 @@ class Episode(Record):
     created_at: str
     ended_at: str | None
     step_count: int
+    #: when it was soft-deleted (None: not deleted, or deleted before schema 6)
+    deleted_at: str | None = None
+    #: when its steps and frames were purged (:func:`backend.store.purge.purge_episodes`)
+    purged_at: str | None = None
 
 
 @dataclass(frozen=True)

@@ -244,6 +244,32 @@ def _rebuild_frames(db: sqlite_utils.Database, table_sql: str) -> None:
         db.execute(statement)
 
 
+# v6: purging. A soft-deleted episode can be purged: its steps and frames are removed
+# (the disk they held is reused, or returned by a VACUUM) and the episode row stays, with
+# ``purged_at``, so that datasets, replays' parents and models still name it. Steps and
+# frames stay undeletable unless their episode is marked purged, which only a deleted
+# episode can be, once; a purged episode cannot be restored. ``deleted_at``: when it
+# was soft-deleted (NULL for those deleted before schema 6).
+_V6 = """
+ALTER TABLE episodes ADD COLUMN deleted_at TEXT;
+ALTER TABLE episodes ADD COLUMN purged_at TEXT;
+DROP TRIGGER steps_never_deleted;
+CREATE TRIGGER steps_never_deleted BEFORE DELETE ON steps
+WHEN (SELECT purged_at FROM episodes WHERE id = OLD.episode_id) IS NULL
+BEGIN SELECT RAISE(ABORT, 'recorded steps are never deleted, except by purging a deleted episode'); END;
+DROP TRIGGER frames_never_deleted;
+CREATE TRIGGER frames_never_deleted BEFORE DELETE ON frames
+WHEN (SELECT purged_at FROM episodes WHERE id = OLD.episode_id) IS NULL
+BEGIN SELECT RAISE(ABORT, 'recorded frames are never deleted, except by purging a deleted episode'); END;
+CREATE TRIGGER episodes_purge_once_deleted BEFORE UPDATE OF purged_at ON episodes
+WHEN NEW.purged_at IS NOT OLD.purged_at AND (OLD.purged_at IS NOT NULL OR OLD.status IS NOT 'deleted')
+BEGIN SELECT RAISE(ABORT, 'only a deleted episode can be purged, and only once'); END;
+CREATE TRIGGER episodes_purged_stay_deleted BEFORE UPDATE OF status ON episodes
+WHEN OLD.purged_at IS NOT NULL AND NEW.status IS NOT 'deleted'
+BEGIN SELECT RAISE(ABORT, 'a purged episode has no steps or frames left; it cannot be restored'); END;
+"""
+
+
 @dataclass(frozen=True)
 class Migration:
     version: int
@@ -264,6 +290,7 @@ MIGRATIONS: tuple[Migration, ...] = (
     Migration(3, "mode-switch label corrections with who and when", _script(_V3)),
     Migration(4, "the STS reference where the live tracker restarted", _script(_V4)),
     Migration(5, "frames in the studio's zstd layout", _v5),
+    Migration(6, "purging deleted episodes: deleted_at, purged_at", _script(_V6)),
 )
 SCHEMA_VERSION = MIGRATIONS[-1].version
 

@@ -21,7 +21,7 @@ from typing import Any
 from backend.store import values as v
 from backend.store.database import Store
 from backend.store.episodes import require_episode
-from backend.store.errors import InvalidValue, NotFound
+from backend.store.errors import EpisodePurged, InvalidValue, NotFound
 from backend.store.images import MEDIA_TYPES, decode
 from backend.store.records import Frame, Step
 
@@ -29,6 +29,14 @@ _STEP_COLUMNS = (
     "idx, t, joints, measured_pose, desired_pose, action, sts_mode, mode_label, wrench,"
     " contact, ground_truth, sts_reference"
 )
+
+
+def _require_recorded(db: Any, episode_id: Any) -> dict[str, Any]:
+    """The episode's row; NotFound, or EpisodePurged when its steps were purged."""
+    row = require_episode(db, episode_id)
+    if row["purged_at"] is not None:
+        raise EpisodePurged(episode_id, row["purged_at"])
+    return row
 
 
 def get_steps(
@@ -53,7 +61,7 @@ def get_steps(
         raise InvalidValue("start/stop", f"need 0 <= start <= stop, got {start}, {stop}")
     db = store.db
     with db.atomic():  # one snapshot for steps and frames
-        require_episode(db, episode_id)
+        _require_recorded(db, episode_id)
         end = stop if stop is not None else 2**62
         rows = db.execute(
             f"SELECT {_STEP_COLUMNS} FROM steps WHERE episode_id = ? AND idx >= ? AND idx < ?"
@@ -167,7 +175,7 @@ def get_frame(store: Store, *, episode_id: int, index: int, camera: str) -> Fram
         (episode_id, index, camera),
     ).fetchone()
     if row is None:
-        episode = require_episode(db, episode_id)
+        episode = _require_recorded(db, episode_id)
         if not 0 <= index < episode["step_count"]:
             raise NotFound(
                 f"step of episode {episode_id} (valid 0..{episode['step_count'] - 1})", index
@@ -181,7 +189,7 @@ def get_frame(store: Store, *, episode_id: int, index: int, camera: str) -> Fram
 
 def frame_index(store: Store, *, episode_id: int) -> list[tuple[int, str, str]]:
     """(step index, camera, format) of every stored frame of an episode, in order."""
-    require_episode(store.db, episode_id)
+    _require_recorded(store.db, episode_id)
     return [
         (r[0], r[1], r[2])
         for r in store.db.execute(

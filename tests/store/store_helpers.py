@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from backend import store as st
@@ -99,3 +101,16 @@ def insert_step(db, idx: int = 0, sts_mode: str = "tactile") -> None:
         " VALUES (1, ?, ?, ?, ?, ?)",
         (idx, 0.1 * idx, pose, pose, sts_mode),
     )
+
+
+def on_disk(path: Path) -> int:
+    """Bytes of a store file and its WAL."""
+    wal = path.with_name(path.name + "-wal")
+    return path.stat().st_size + (wal.stat().st_size if wal.exists() else 0)
+
+
+def three_in_a_dataset(store: st.Store) -> list[int]:
+    """Three recorded 12-step episodes, in a dataset named ``three``; their ids."""
+    ids = [record(store, steps=12).id for _ in range(3)]
+    st.create_dataset(store, name="three", episode_ids=ids)
+    return ids

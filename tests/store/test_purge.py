@@ -1,0 +1,126 @@
+"""Purging deleted episodes gives their disk back and nothing else changes."""
+
+from __future__ import annotations
+
+import sqlite3
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import numpy as np
+import pytest
+from store_helpers import insert_frame, insert_step, old_store_file, on_disk, three_in_a_dataset
+
+from backend import store as st
+from backend.store.images import encode
+
+
+def test_a_purged_episode_frees_its_disk_and_keeps_its_row(
+    store: st.Store, store_path: Path
+) -> None:
+    keep, gone, deleted = three_in_a_dataset(store)
+    kept_before = st.get_steps(store, episode_id=keep, images=True)
+    st.annotate_episode(store, episode_id=gone, labels=["bad-grasp"], notes="slipped")
+    st.delete_episode(store, episode_id=gone, reason="bad grasp")
+    st.delete_episode(store, episode_id=deleted, reason="kept in the bin")
+    usage = st.store_usage(store)
+    assert usage.purgeable == 2 and usage.reusable_bytes == 0
+
+    (c,) = st.purge_candidates(store, episode_ids=[gone])
+    assert (c.steps, c.frames, c.datasets) == (12, 24, ["three"]) and c.frame_bytes > 0
+    done = st.purge_episodes(store, episode_ids=[gone])
+    assert (done.purged, done.steps, done.frames) == ([gone], 12, 24)
+    assert done.reusable_bytes >= c.frame_bytes  # the freed pages, reused by new recordings
+
+    ep = st.get_episode(store, episode_id=gone)
+    assert ep.status == "deleted" and ep.purged_at is not None and ep.deleted_at is not None
+    assert (ep.labels, ep.notes, ep.step_count) == (["bad-grasp"], "slipped", 12)
+    with pytest.raises(st.EpisodePurged, match=f"episode {gone} was purged"):
+        st.get_steps(store, episode_id=gone)
+    with pytest.raises(st.EpisodePurged):
+        st.get_frame(store, episode_id=gone, index=0, camera="sts")
+    with pytest.raises(st.EpisodePurged):
+        st.frame_index(store, episode_id=gone)
+    with pytest.raises(st.Conflict, match="cannot be restored"):
+        st.restore_episode(store, episode_id=gone)
+    with pytest.raises(st.Conflict, match="already purged"):
+        st.purge_episodes(store, episode_ids=[gone])
+
+    # the others are untouched; the one only deleted can still be restored whole
+    kept_after = st.get_steps(store, episode_id=keep, images=True)
+    assert [s.to_dict() for s in kept_after] == [s.to_dict() for s in kept_before]
+    for a, b in zip(kept_after, kept_before, strict=True):
+        assert all(np.array_equal(a.images[k], b.images[k]) for k in ("wrist", "sts"))
+    st.restore_episode(store, episode_id=deleted)
+    assert len(st.get_steps(store, episode_id=deleted, images=True)) == 12
+    assert st.get_dataset(store, name="three").episode_ids == [keep, gone, deleted]
+    assert st.resolve_dataset(store, name="three") == [keep, deleted]
+
+    before = on_disk(store_path)
+    result = st.vacuum(store)
+    assert result.file_bytes_before == before
+    assert result.file_bytes_after == on_disk(store_path) < before - c.frame_bytes // 2
+    assert st.store_usage(store).reusable_bytes == 0
+
+
+def test_only_deleted_episodes_are_purged_and_a_bad_id_purges_none(store: st.Store) -> None:
+    complete, deleted, _ = three_in_a_dataset(store)
+    st.delete_episode(store, episode_id=deleted, reason="dup")
+    with pytest.raises(st.Conflict, match=f"episode {complete} is complete, not deleted"):
+        st.purge_episodes(store, episode_ids=[deleted, complete])
+    with pytest.raises(st.NotFound):
+        st.purge_episodes(store, episode_ids=[deleted, 999])
+    assert st.get_episode(store, episode_id=deleted).purged_at is None
+    assert len(st.get_steps(store, episode_id=deleted)) == 12
+    with pytest.raises(st.InvalidValue, match="older_than_days"):
+        st.purge_candidates(store, older_than_days=-1)
+
+
+def test_the_file_refuses_to_lose_steps_of_an_episode_not_purged(store: st.Store) -> None:
+    complete, deleted, _ = three_in_a_dataset(store)
+    st.delete_episode(store, episode_id=deleted, reason="dup")
+    db = store.db
+    for table in ("steps", "frames"):
+        for episode in (complete, deleted):
+            with pytest.raises(sqlite3.IntegrityError, match="never deleted"):
+                db.execute(f"DELETE FROM {table} WHERE episode_id = ?", (episode,))
+    with pytest.raises(sqlite3.IntegrityError, match="only a deleted episode can be purged"):
+        db.execute("UPDATE episodes SET purged_at = 'now' WHERE id = ?", (complete,))
+    st.purge_episodes(store, episode_ids=[deleted])
+    with pytest.raises(sqlite3.IntegrityError, match="cannot be restored"):
+        db.execute("UPDATE episodes SET status = 'complete' WHERE id = ?", (deleted,))
+    with pytest.raises(sqlite3.IntegrityError, match="only once"):
+        db.execute("UPDATE episodes SET purged_at = NULL WHERE id = ?", (deleted,))
+
+
+def test_older_than_picks_by_deletion_time(store: st.Store) -> None:
+    a, b, _ = three_in_a_dataset(store)
+    st.delete_episode(store, episode_id=a, reason="old")
+    st.delete_episode(store, episode_id=b, reason="old too")
+    assert st.purge_candidates(store, older_than_days=1) == []
+    later = datetime.now(UTC) + timedelta(days=2)
+    assert [c.id for c in st.purge_candidates(store, older_than_days=1, now=later)] == [a, b]
+    assert [c.id for c in st.purge_candidates(store)] == [a, b]
+
+
+def test_vacuum_waits_for_no_recording(store: st.Store) -> None:
+    ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    with pytest.raises(st.Conflict, match=f"episode {ep.id} is recording"):
+        st.vacuum(store)
+
+
+def test_an_episode_deleted_before_schema_6_can_be_purged(store_path: Path) -> None:
+    conn, db = old_store_file(store_path, 5)
+    insert_step(db, 0)
+    insert_frame(db, 0, "zstd", encode(np.zeros((120, 212, 3), np.uint8), "zstd").data)
+    db.execute(
+        "UPDATE episodes SET status = 'deleted', deleted_reason = 'old', step_count = 1,"
+        " ended_at = created_at WHERE id = 1"
+    )
+    conn.close()
+    with st.Store.open(store_path) as store:
+        assert store.schema_version == st.SCHEMA_VERSION
+        ep = st.get_episode(store, episode_id=1)
+        assert ep.deleted_at is None and ep.purged_at is None
+        assert st.purge_candidates(store, older_than_days=0) == []  # no deletion time
+        done = st.purge_episodes(store, episode_ids=[1])
+        assert (done.steps, done.frames) == (1, 1)
