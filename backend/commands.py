@@ -67,6 +67,18 @@ COMMANDS = [
         twin=True,
     ),
     Command(
+        name="store info",
+        config="backend.workflows.store_cli:StoreInfoConfig",
+        run="backend.workflows.store_cli:run_info",
+        help="what the store file holds: size on disk, free pages, episodes and frames per kind and status",
+    ),
+    Command(
+        name="store purge",
+        config="backend.workflows.store_cli:StorePurgeConfig",
+        run="backend.workflows.store_cli:run_purge",
+        help="remove the steps and frames of deleted episodes for good (lists them without --yes); --vacuum shrinks the file",
+    ),
+    Command(
         name="rig check",
         config="backend.rig.check:RigCheckConfig",
         run="backend.rig.check:run",

@@ -1,0 +1,46 @@
+"""``sts-studio store info`` and ``store purge`` on a real store file."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from store_helpers import on_disk, three_in_a_dataset
+
+from backend import store as st
+from studio.cli import main
+
+
+def test_the_store_commands_list_then_purge_then_shrink(
+    store_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with st.Store.open(store_path) as store:
+        keep, gone, _ = three_in_a_dataset(store)
+        st.delete_episode(store, episode_id=gone, reason="bad grasp")
+    data = str(store_path.parent)
+    assert main(["store", "info", "--data", data]) == 0
+    out = capsys.readouterr().out
+    assert "1 deleted episodes still hold" in out and "raw         deleted" in out
+    assert main(["store", "purge", "--data", data]) == 0  # lists only
+    out = capsys.readouterr().out
+    assert f"episode {gone:>5} raw" in out and "bad grasp" in out and "(in datasets three)" in out
+    assert "nothing removed: add --yes" in out
+    with st.Store.open(store_path) as store:
+        assert st.get_episode(store, episode_id=gone).purged_at is None
+    before = on_disk(store_path)
+    assert main(["store", "purge", "--data", data, "--yes", "--vacuum", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert summary["purged"] == [gone] and summary["vacuum"]["file_bytes_after"] < before
+    assert on_disk(store_path) < before
+    for bad, says in (
+        (["--episodes", str(keep), "--yes"], f"episode {keep} is complete, not deleted"),
+        (["--vacuum"], "give --yes with it"),
+        (["--older-than-days", "-2"], "must be 0 or more"),
+    ):
+        with pytest.raises(SystemExit) as exit_:
+            main(["store", "purge", "--data", data, *bad])
+        assert exit_.value.code == 2 and says in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["store", "info", "--data", str(store_path.parent / "nope")])
+    assert "no studio store in" in capsys.readouterr().err
