@@ -17,6 +17,7 @@ from backend.api.routes import (
     programs,
     rig,
     steps,
+    store,
     stream,
 )
 from backend.api.settings import ApiSettings
@@ -34,6 +35,7 @@ ROUTERS = (
     datasets.router,
     jobs.router,
     exports.router,
+    store.router,
 )
 
 

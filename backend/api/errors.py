@@ -44,6 +44,7 @@ STATUS: dict[type[Exception], int] = {
     st.NotFound: 404,
     st.InvalidValue: 422,
     st.Conflict: 409,
+    st.EpisodePurged: 410,
     st.StoreBusy: 503,
     st.StoreClosed: 503,
     ActionError: 422,

@@ -174,3 +174,30 @@ def test_unknown_ids_are_404_with_a_message(s: Served) -> None:
 
 def test_data_folder_is_where_everything_is(s: Served, tmp_path: Path) -> None:
     assert (s.studio.data_dir / "studio.db").is_file()
+
+
+def test_purge_a_deleted_episode_through_http(s: Served) -> None:
+    e = record(s, "op", task="FlatHandleOpen", outcome="failure", failure_reason="dropped")["id"]
+    usage = s.http.get("/store").json()
+    assert usage["file_bytes"] > 0 and usage["purgeable"] == 0
+    r = s.http.post("/store/purge", json={"episode_ids": [e], "confirm": True})
+    assert r.status_code == 409 and "not deleted" in r.json()["detail"]
+    s.http.delete(f"/episodes/{e}", params={"reason": "dropped the knob"})
+    listed = s.http.post("/store/purge", json={"episode_ids": [e]}).json()  # no confirm
+    assert [c["id"] for c in listed["candidates"]] == [e] and listed["purged"] == []
+    assert listed["frame_bytes"] > 0
+    assert len(s.http.get(f"/episodes/{e}/steps").json()) > 0  # nothing removed yet
+    done = s.http.post("/store/purge", json={"episode_ids": [e], "confirm": True}).json()
+    assert done["purged"] == [e] and done["reusable_bytes"] >= listed["frame_bytes"]
+    gone = s.http.get(f"/episodes/{e}/steps")
+    assert gone.status_code == 410 and "was purged" in gone.json()["detail"]
+    assert s.http.get(f"/episodes/{e}/frames/0/sts").status_code == 410
+    ep = s.http.get(f"/episodes/{e}").json()
+    assert ep["purged_at"] and ep["deleted_at"] and ep["failure_reason"] == "dropped"
+    assert s.http.post(f"/episodes/{e}/restore").status_code == 409
+    bad = s.http.post("/store/purge", json={"older_than_days": -1})
+    assert bad.status_code == 422
+    assert s.http.get("/store").json()["purged"] == 1
+    v = s.http.post("/store/vacuum")
+    assert v.status_code == 200, v.text
+    assert v.json()["file_bytes_after"] < v.json()["file_bytes_before"]

@@ -35,6 +35,10 @@ class EpisodeOut(BaseModel):
     created_at: str
     ended_at: str | None
     step_count: int
+    deleted_at: str | None = Field(None, description="when it was soft-deleted")
+    purged_at: str | None = Field(
+        None, description="when its steps and frames were purged (it keeps its row)"
+    )
 
 
 class EpisodePage(BaseModel):

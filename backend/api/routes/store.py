@@ -1,0 +1,45 @@
+"""The store file: its usage, purging deleted episodes for good, VACUUM."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import Any
+
+from fastapi import APIRouter
+
+from backend import store as st
+from backend.api.deps import StoreDep
+from backend.api.routes.rig import ERRORS
+from backend.api.schemas.store import PurgeIn, PurgeOut, StoreUsageOut, VacuumOut
+
+router = APIRouter(prefix="/store", tags=["store"])
+
+
+@router.get("", response_model=StoreUsageOut)
+def usage(store: StoreDep) -> Any:
+    """Size on disk, free pages, and episodes, steps and frame bytes per kind and status."""
+    return asdict(st.store_usage(store))
+
+
+@router.post("/purge", response_model=PurgeOut, responses=ERRORS)
+def purge(store: StoreDep, body: PurgeIn) -> Any:
+    """Remove the steps and frames of deleted episodes for good (their rows stay, marked
+    purged; they cannot be restored). Without ``confirm`` it only lists them."""
+    todo = st.purge_candidates(
+        store, episode_ids=body.episode_ids, older_than_days=body.older_than_days
+    )
+    out: dict[str, Any] = {
+        "candidates": [asdict(c) for c in todo],
+        "frame_bytes": sum(c.frame_bytes for c in todo),
+        "purged": [],
+    }
+    if body.confirm and todo:
+        done = st.purge_episodes(store, episode_ids=[c.id for c in todo])
+        out.update(purged=done.purged, reusable_bytes=done.reusable_bytes)
+    return out
+
+
+@router.post("/vacuum", response_model=VacuumOut, responses=ERRORS)
+def vacuum(store: StoreDep) -> Any:
+    """Rewrite the file without its free pages (409 while an episode is recording)."""
+    return asdict(st.vacuum(store))
