@@ -8,13 +8,15 @@ visual mode), the measured tool position (m,
 base frame), the commanded action's translation (m, tool frame; 0 for raw demos, which have no commanded action), and the flags: mode
 label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
 Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
-restore; export to ``<data>/exports``. The complete episodes matching the filters can be
+restore, purge a deleted episode (its steps and frames, for good; pressed twice); export
+to ``<data>/exports``. The complete episodes matching the filters can be
 saved as a named dataset (for the Train tab) and exported (LeRobot v3.0, robomimic:
 :mod:`studio.ui.dataset_export`).
 """
 
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -27,6 +29,7 @@ from sim.tasks import TASKS
 from studio.ui import forms
 from studio.ui.dataset_export import DatasetExport
 from studio.ui.review_deformation import DeformationReview
+from studio.ui.session import CONFIRM_S
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
@@ -64,6 +67,7 @@ def heading(ep: st.Episode) -> str:
     return (
         f"**Episode {ep.id}** {ep.kind} · {ep.task} · seed {ep.seed} · "
         f"**{ep.outcome}**{why} · {ep.step_count} steps · {status}"
+        + (f" · purged {ep.purged_at[:10]}: steps and frames removed" if ep.purged_at else "")
         + (f" · replay of {ep.parent_id}" if ep.parent_id else "")
         + (f" · labels {', '.join(ep.labels)}" if ep.labels else "")
         + (f" · twin STS optics {optics}" if (optics := ep.settings.get("sts_optics")) else "")
@@ -158,6 +162,7 @@ class ReviewPanel:
             self.delete_reason = gui.add_text("Delete reason", "")
             self.delete = gui.add_button("Delete (soft)", color="red")
             self.restore = gui.add_button("Restore")
+            self.purge = gui.add_button("Purge (free disk)", color="red")
             self.export = gui.add_button("Export")
             self.manage_error = forms.InlineError(gui)
         self.current: st.Episode | None = None
@@ -170,6 +175,8 @@ class ReviewPanel:
         self.correct.on_click(lambda _: self._correct())
         self.delete.on_click(lambda _: self._delete())
         self.restore.on_click(lambda _: self._restore())
+        self.purge.on_click(lambda _: self._purge())
+        self._purge_pending: tuple[int, float] | None = None
         self.export.on_click(lambda _: self._export())
         self.run_search()
 
@@ -257,13 +264,14 @@ class ReviewPanel:
         store = self.session.store
         try:
             ep = st.get_episode(store, episode_id=episode_id)
-            steps = st.get_steps(store, episode_id=episode_id)
+            # a purged episode keeps only its row: heading and labels, no steps
+            steps = [] if ep.purged_at else st.get_steps(store, episode_id=episode_id)
         except st.StoreError as exc:
             self.session.error(exc, "Open failed")
             return
         self.current = ep
         self.signals = EpisodeSignals(steps) if steps else None
-        self.deformation.show(ep.id)
+        self.deformation.show(None if ep.purged_at else ep.id)
         self.info.content = heading(ep)
         self.set_outcome.value = ep.outcome
         self.failure_reason.value = ep.failure_reason or ""
@@ -284,7 +292,14 @@ class ReviewPanel:
     def show_step(self, i: int) -> None:
         ep, sig = self.current, self.signals
         if ep is None or sig is None:
-            self.readout.content = "no steps"
+            self.wrist.image = self.sts.image = _BLANK  # nothing of another episode's shows
+            for plot in (self.plot_f, self.plot_p, self.plot_a, self.plot_m):
+                plot.data = tuple(np.zeros(0) for _ in plot.data)
+            self.readout.content = (
+                f"purged on {ep.purged_at[:10]}: its steps and frames were removed"
+                if ep is not None and ep.purged_at
+                else "no steps"
+            )
             return
         store = self.session.store
         with self.session.app.server.atomic():
@@ -401,6 +416,41 @@ class ReviewPanel:
             self.manage_error.show("open an episode first")
             return
         self._change(lambda ep: st.restore_episode(self.session.store, episode_id=ep))
+
+    def _purge(self) -> None:
+        """Purge the open deleted episode, once the operator confirmed: the first press
+        only asks, a second press for the same episode within :data:`CONFIRM_S` purges."""
+        ep = self.current
+        if ep is None:
+            self.manage_error.show("open an episode first")
+            return
+        if ep.purged_at:
+            self.manage_error.show(f"episode {ep.id} is already purged")
+            return
+        if ep.status != "deleted":
+            self.manage_error.show(
+                f"episode {ep.id} is {ep.status}: only a deleted episode can be purged "
+                "(delete it first, with a reason)"
+            )
+            return
+        now = time.monotonic()
+        pending, self._purge_pending = self._purge_pending, None
+        if pending is None or pending[0] != ep.id or now - pending[1] > CONFIRM_S:
+            try:
+                (c,) = st.purge_candidates(self.session.store, episode_ids=[ep.id])
+            except st.StoreError as exc:
+                self.manage_error.show(str(exc))
+                return
+            self._purge_pending = (ep.id, now)
+            self.manage_error.show(
+                f"Press Purge again within {CONFIRM_S:.0f} s to remove episode {ep.id}'s "
+                f"{c.steps} steps and {c.frames} frames ({c.frame_bytes / 1e6:.1f} MB) for "
+                "good: it cannot be restored afterwards"
+            )
+            return
+        self._change(lambda i: st.purge_episodes(self.session.store, episode_ids=[i]))
+        if self.current is not None and self.current.purged_at:
+            self.session.notify("Purged", f"episode {ep.id}: steps and frames removed")
 
     def _change(self, action) -> None:
         """Apply a store change to the open episode, reopen it and tell every browser."""

@@ -93,3 +93,26 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     page.get_by_role("button", name="Export", exact=True).filter(visible=True).first.click()
     wait_text(page, "exported to", timeout=20)
     assert (studio.data_dir / "exports" / f"episode-{episode_id:06d}").is_dir()
+
+    # purge: deleted again, the first press only asks, the second removes its steps and
+    # frames for good; the opened episode then says so
+    fill(page, "Delete reason", "bad start pose")
+    click(page, "Delete (soft)")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).status == "deleted", 10, "del"
+    )
+    click(page, "Purge (free disk)")
+    wait_text(page, "Press Purge again", timeout=10)
+    assert st.get_episode(studio.store, episode_id=episode_id).purged_at is None
+    click(page, "Purge (free disk)")
+    wait_until(
+        lambda: st.get_episode(studio.store, episode_id=episode_id).purged_at is not None,
+        10,
+        "purged",
+    )
+    wait_text(page, "its steps and frames were removed", timeout=10)
+    with pytest.raises(st.EpisodePurged):
+        st.get_steps(studio.store, episode_id=episode_id)
+    removed = page.get_by_text("its steps and frames were removed").filter(visible=True).first
+    removed.scroll_into_view_if_needed()
+    shot(page, "review-purged")

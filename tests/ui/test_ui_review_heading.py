@@ -23,6 +23,9 @@ def test_an_aborted_episode_says_why_as_a_deleted_one_does(tmp_path):
         assert line.endswith(f"aborted: {why}")
         st.delete_episode(store, episode_id=ep.id, reason="a bad start")
         assert heading(st.get_episode(store, episode_id=ep.id)).endswith("deleted: a bad start")
+        st.purge_episodes(store, episode_ids=[ep.id])
+        line = heading(st.get_episode(store, episode_id=ep.id))
+        assert "deleted: a bad start · purged 20" in line and "steps and frames removed" in line
 
 
 def test_a_twin_episode_names_the_sts_optics_that_drew_its_frames(tmp_path):
