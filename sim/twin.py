@@ -74,6 +74,10 @@ class TwinConfig:
     #: STS optics preset (sim.sts.config.STS_OPTICS: "real-matched", "narrow"); None =
     #: $STS_STUDIO_STS_OPTICS (``sts-studio --sts-optics``), else "real-matched"
     sts_optics: str | None = None
+    #: seeds the STS camera's image noise (``StsSimConfig.seed``): another seed is another
+    #: camera of the same model, e.g. to measure how far the noise alone moves F~
+    #: (``sts-studio bench codecs``' noise-redraw row)
+    sts_noise_seed: int = 0
 
     def __post_init__(self) -> None:
         if self.sts_optics is not None:
@@ -459,7 +463,9 @@ class Twin:
             from sim.sts.config import sts_optics_config
 
             config = sts_optics_config(
-                self.config.sts_optics_name(), mode_latency_frames=self.config.sts_latency_frames
+                self.config.sts_optics_name(),
+                mode_latency_frames=self.config.sts_latency_frames,
+                seed=self.config.sts_noise_seed,
             )
             sts = StsSimulator(self.model, self.renderer, config)
             sts.reset(self._episode_seed)

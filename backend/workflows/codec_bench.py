@@ -12,6 +12,13 @@ F~ error: over the episode's contact steps (the live contact flag), per axis
 scale in the episode (its largest ``|F~_live|``): the mean and the 95th percentile.
 The STS camera's requirement (DESIGN.md section 7) is F~ within 1 %.
 
+The reference row, ``noise-redraw``: the same scripted demos taught again on a twin whose
+STS camera draws other noise of the same level (``TwinConfig.sts_noise_seed``; the
+physics, checked pose by pose, is the same), its F~ against the live one in the same
+terms. It is how far the camera's noise alone moves F~, the scale a codec's error is
+to be read against: a second camera of the same model differs from the first by that
+much.
+
 The store's own encodings come first (``store-zstd``, its default for STS frames, and
 ``store-png``). Other per-frame candidates are what a browser shows as it is (PNG, WebP,
 JPEG, AVIF through OpenCV); per-episode video candidates (FFV1, H.264, AV1 through PyAV) encode the whole
@@ -165,6 +172,14 @@ class BenchCodecsConfig:
         default_factory=list, metadata={"help": "measure only these codecs (default: all)"}
     )
     data: Path | None = field(default=None, metadata={"help": "data folder (with --episodes)"})
+    redraw: bool = field(
+        default=True,
+        metadata={
+            "help": "record the demos a second time with another draw of the twin STS "
+            "camera's noise, the physics unchanged: a reference row, how far the noise "
+            "alone moves F~ (not with --episodes)"
+        },
+    )
     json: bool = field(default=False, metadata={"help": "print one JSON object as the last line"})
 
     def __post_init__(self) -> None:
@@ -223,7 +238,8 @@ def _episodes(cfg: BenchCodecsConfig, scratch: Path) -> list[dict[str, Any]]:
         finally:
             rig.close()
         ids = [r.episode_id for r in results if r.episode_id is not None]
-    out = []
+    redrawn = _redrawn(cfg, scratch, len(ids)) if cfg.redraw and not cfg.episodes else None
+    out: list[dict[str, Any]] = []
     try:
         for episode_id in ids:
             steps = st.get_steps(store, episode_id=episode_id, images=True)
@@ -238,18 +254,76 @@ def _episodes(cfg: BenchCodecsConfig, scratch: Path) -> list[dict[str, Any]]:
                     episode_id,
                     formats,
                 )
-            out.append(
-                {
-                    "id": episode_id,
-                    "wrist": [s.images["wrist"] for s in steps],
-                    "sts": [s.images["sts"] for s in tactile],
-                    "sts_reference": [s.sts_reference for s in tactile],
-                    "contact": np.array([s.contact for s in tactile], bool),
-                }
-            )
+            ep: dict[str, Any] = {
+                "id": episode_id,
+                "wrist": [s.images["wrist"] for s in steps],
+                "sts": [s.images["sts"] for s in tactile],
+                "sts_reference": [s.sts_reference for s in tactile],
+                "contact": np.array([s.contact for s in tactile], bool),
+            }
+            if redrawn is not None and len(out) < len(redrawn):
+                other = redrawn[len(out)]
+                poses = np.array([s.measured_pose for s in steps])
+                if other["poses"].shape == poses.shape and np.array_equal(other["poses"], poses):
+                    ep["redraw"] = other
+                else:  # pragma: no cover - the twin is deterministic
+                    log.warning("episode %d: the redrawn demo moved differently", episode_id)
+            out.append(ep)
     finally:
         store.close()
     return out
+
+
+def _redrawn(cfg: BenchCodecsConfig, scratch: Path, count: int) -> list[dict[str, Any]]:
+    """The same scripted demos taught again on a twin whose STS camera draws other noise
+    (``TwinConfig.sts_noise_seed``): per demo its measured poses (to check that nothing
+    else changed) and its tactile STS frames with their tracker references."""
+    from backend import store as st
+    from backend.rig.twin_robot import TwinRobot
+    from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos
+    from sim.twin import TwinConfig
+
+    store = st.Store.open_in(scratch / "redraw")
+    rig = HeadlessRig(TwinRobot(twin_config=TwinConfig(sts_noise_seed=1)), store=store)
+    try:
+        results = collect_demos(rig, cfg.task, range(cfg.demos))
+        out = []
+        for r in results:
+            if r.episode_id is None:
+                continue
+            steps = st.get_steps(store, episode_id=r.episode_id, images=True)
+            steps = [s for s in steps if "sts" in s.images and "wrist" in s.images]
+            tactile = [s for s in steps if s.sts_mode == "tactile"]
+            out.append(
+                {
+                    "poses": np.array([s.measured_pose for s in steps]),
+                    "sts": [s.images["sts"] for s in tactile],
+                    "sts_reference": [s.sts_reference for s in tactile],
+                }
+            )
+    finally:
+        rig.close()
+        store.close()
+    return out[:count]
+
+
+def _redraw_row(episodes: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The reference row: F~ of the redrawn frames against the live F~."""
+    errors = [
+        wrench_error(live_wrench(ep["redraw"]["sts"], ep["redraw"]["sts_reference"]), ep["live"],
+                     ep["contact"])
+        for ep in episodes
+        if "redraw" in ep and len(ep["redraw"]["sts"]) == len(ep["sts"])
+    ]  # fmt: skip
+    if not errors:
+        return None
+    row: dict[str, Any] = {"codec": "noise-redraw (reference)", "camera": "sts", "reference": True}
+    row["fz_error"] = {
+        k: {a: max(e[k][a] for e in errors) for a in AXES} for k in ("mean_pct", "p95_pct")
+    }
+    row["within_1pct"] = all(v <= 1.0 for v in row["fz_error"]["p95_pct"].values())
+    return row
 
 
 def _measure_codec(codec: Codec, episodes: list[dict[str, Any]], camera: str) -> dict[str, Any]:
@@ -304,6 +378,9 @@ def measure(cfg: BenchCodecsConfig, scratch: Path) -> dict[str, Any]:
     for ep in episodes:
         ep["live"] = live_wrench(ep["sts"], ep["sts_reference"])
     rows: list[dict[str, Any]] = []
+    reference = _redraw_row(episodes)
+    if reference is not None:
+        rows.append(reference)
     chosen: Callable[[Codec], bool] = lambda c: not cfg.only or c.name in cfg.only  # noqa: E731
     for codec in filter(chosen, candidates()):
         for camera in ("sts", "wrist"):
@@ -339,6 +416,11 @@ def _table(result: dict[str, Any]) -> str:
                 + " | "
                 + " ".join(f"{p[a]:.2f}" for a in AXES)
             )
+        if r.get("reference"):
+            lines.append(
+                f"{r['camera']:<7}{r['codec']:<27}{'--':>7}{'--':>8}{'--':>9}{'--':>6}  {err}"
+            )
+            continue
         lines.append(
             f"{r['camera']:<7}{r['codec']:<27}{r['kb_per_frame']:>7.2f}{r['encode_ms_per_frame']:>8.2f}"
             f"{r['decode_ms_per_120']:>9.1f}{r['psnr_db']:>6.1f}  {err}"

@@ -83,3 +83,19 @@ def _replay_reads_back_exactly(store: st.Store, episode_id: int) -> None:
     live = np.array([s.wrench for s in tactile], float)
     recomputed = live_wrench([s.images["sts"] for s in tactile], [s.sts_reference for s in tactile])
     assert np.array_equal(recomputed, live)
+
+
+def test_the_codec_bench_reads_codecs_against_a_second_draw_of_the_camera_noise(
+    tmp_path: Path,
+) -> None:
+    result = codec_measure(BenchCodecsConfig(demos=1, only=["png-stored"]), tmp_path / "scratch")
+    rows = {(r["codec"], r["camera"]): r for r in result["rows"]}
+    ref = rows["noise-redraw (reference)", "sts"]  # the demo taught again, other noise
+    assert ref["reference"] and result["rows"][0] is ref
+    # the camera's noise alone moves F~, where lossless frames give it back exactly
+    assert max(ref["fz_error"]["mean_pct"].values()) > 0.1
+    assert max(rows["png-stored", "sts"]["fz_error"]["p95_pct"].values()) == 0.0
+    without = codec_measure(
+        BenchCodecsConfig(demos=1, only=["png-stored"], redraw=False), tmp_path / "scratch2"
+    )
+    assert all(not r.get("reference") for r in without["rows"])
