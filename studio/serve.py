@@ -24,6 +24,8 @@ from __future__ import annotations
 import importlib
 import logging
 import os
+import signal
+import threading
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
@@ -141,17 +143,31 @@ def build_studio(config: ServeConfig) -> Studio:
     return Studio(settings, job_launchers=launchers, programs=programs)
 
 
+class _Terminated(Exception):
+    """SIGTERM arrived (``kill``, systemd, ``docker stop``): stop as for Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def run(config: ServeConfig) -> int:
     from backend import store as st
     from backend.rig.errors import RobotError
     from backend.server import serve
 
+    # uvicorn shuts down gracefully on SIGTERM, then raises the signal again under the
+    # handler it found, and Python's default ends the process at once: the studio was
+    # never stopped (the recording left for the next start to abort, the robot not told).
+    # Under this handler the signal becomes an exception that stops it as Ctrl-C does.
     studio = build_studio(config)
     try:
         studio.start()
     except (RobotError, st.StoreError) as exc:
         log.error("could not start the studio: %s", exc)
         return 1
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main else None
     try:
         if config.ui:
             for spec in SERVICES:
@@ -167,9 +183,11 @@ def run(config: ServeConfig) -> int:
             log.info("access token required (Authorization: Bearer <token>)")
         level = logging.getLevelName(logging.getLogger().getEffectiveLevel()).lower()
         serve(studio, config.api, log_level=level if level in _UVICORN_LEVELS else "info")
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Terminated):
         pass
     finally:
+        if previous is not None:  # a second SIGTERM while stopping ends the process
+            signal.signal(signal.SIGTERM, previous)
         log.info("stopping")
         studio.stop()
     return 0

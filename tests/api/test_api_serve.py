@@ -1,6 +1,6 @@
 """``sts-studio serve`` as a real process: killed with SIGKILL while recording, the database
 stays consistent (earlier episodes intact, the killed one aborted on the next open);
-Ctrl-C (SIGINT) stops it cleanly, aborting the episode in progress."""
+Ctrl-C (SIGINT) and SIGTERM stop it cleanly, aborting the episode in progress."""
 
 from __future__ import annotations
 
@@ -106,6 +106,20 @@ def test_ctrl_c_stops_cleanly_and_aborts_the_recording(serve: ServeProcess, data
     ep = http.post("/rig/recording", json={"kind": "raw", "task": "FlatHandleOpen"}, headers=H)
     serve.wait_steps(2)
     serve.proc.send_signal(signal.SIGINT)
+    assert serve.proc.wait(20) == 0
+    with st.Store.open_in(data, recover=False) as store:
+        row = st.get_episode(store, episode_id=ep.json()["id"])
+        assert row.status == "aborted" and "rig stopped" in row.abort_reason
+
+
+def test_sigterm_stops_cleanly_and_aborts_the_recording(serve: ServeProcess, data: Path) -> None:
+    # what `kill`, systemd and `docker stop` send: the same clean stop as Ctrl-C (before,
+    # uvicorn re-raised the signal after its own shutdown and the process died unstopped)
+    http = serve.http
+    http.post("/rig/lease", headers=H)
+    ep = http.post("/rig/recording", json={"kind": "raw", "task": "FlatHandleOpen"}, headers=H)
+    serve.wait_steps(2)
+    serve.proc.send_signal(signal.SIGTERM)
     assert serve.proc.wait(20) == 0
     with st.Store.open_in(data, recover=False) as store:
         row = st.get_episode(store, episode_id=ep.json()["id"])
