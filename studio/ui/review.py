@@ -442,10 +442,12 @@ class ReviewPanel:
                 self.manage_error.show(str(exc))
                 return
             self._purge_pending = (ep.id, now)
-            self.manage_error.show(
+            self.manage_error.clear()
+            self.session.notify(  # a toast: seen wherever the panel is scrolled
+                "Purge?",
                 f"Press Purge again within {CONFIRM_S:.0f} s to remove episode {ep.id}'s "
                 f"{c.steps} steps and {c.frames} frames ({c.frame_bytes / 1e6:.1f} MB) for "
-                "good: it cannot be restored afterwards"
+                "good: it cannot be restored afterwards.",
             )
             return
         self._change(lambda i: st.purge_episodes(self.session.store, episode_ids=[i]))
