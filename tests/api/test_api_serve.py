@@ -100,26 +100,17 @@ def test_sigkill_while_recording_keeps_the_database_consistent(
         assert all(set(s.images) == {"wrist", "sts"} for s in steps)
 
 
-def test_ctrl_c_stops_cleanly_and_aborts_the_recording(serve: ServeProcess, data: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_a_stop_signal_stops_cleanly_and_aborts_the_recording(
+    serve: ServeProcess, data: Path, sig: signal.Signals
+) -> None:
+    # SIGTERM is what kill, systemd and docker stop send: the same clean stop as Ctrl-C
+    # (before, uvicorn re-raised it after its own shutdown and the process died unstopped)
     http = serve.http
     http.post("/rig/lease", headers=H)
     ep = http.post("/rig/recording", json={"kind": "raw", "task": "FlatHandleOpen"}, headers=H)
     serve.wait_steps(2)
-    serve.proc.send_signal(signal.SIGINT)
-    assert serve.proc.wait(20) == 0
-    with st.Store.open_in(data, recover=False) as store:
-        row = st.get_episode(store, episode_id=ep.json()["id"])
-        assert row.status == "aborted" and "rig stopped" in row.abort_reason
-
-
-def test_sigterm_stops_cleanly_and_aborts_the_recording(serve: ServeProcess, data: Path) -> None:
-    # what `kill`, systemd and `docker stop` send: the same clean stop as Ctrl-C (before,
-    # uvicorn re-raised the signal after its own shutdown and the process died unstopped)
-    http = serve.http
-    http.post("/rig/lease", headers=H)
-    ep = http.post("/rig/recording", json={"kind": "raw", "task": "FlatHandleOpen"}, headers=H)
-    serve.wait_steps(2)
-    serve.proc.send_signal(signal.SIGTERM)
+    serve.proc.send_signal(sig)
     assert serve.proc.wait(20) == 0
     with st.Store.open_in(data, recover=False) as store:
         row = st.get_episode(store, episode_id=ep.json()["id"])
