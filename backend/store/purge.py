@@ -45,6 +45,9 @@ class PurgeCandidate:
     frame_bytes: int
     #: datasets whose frozen list names it (they already leave it out: it is deleted)
     datasets: list[str] = field(default_factory=list)
+    #: episodes recorded from it (replays of a raw demo) that are not deleted: they keep
+    #: their own frames, but it can no longer be replayed again (``variants``)
+    children: int = 0
 
 
 @dataclass(frozen=True)
@@ -195,6 +198,10 @@ def _candidate(db: Any, episode_id: int) -> PurgeCandidate:
             (episode_id,),
         )
     ]
+    (children,) = db.execute(
+        "SELECT count(*) FROM episodes WHERE parent_id = ? AND status != 'deleted'",
+        (episode_id,),
+    ).fetchone()
     return PurgeCandidate(
         id=episode_id,
         kind=row["kind"],
@@ -205,6 +212,7 @@ def _candidate(db: Any, episode_id: int) -> PurgeCandidate:
         frames=int(frames),
         frame_bytes=int(size or 0),
         datasets=datasets,
+        children=int(children),
     )
 
 

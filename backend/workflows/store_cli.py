@@ -125,6 +125,7 @@ def run_purge(cfg: StorePurgeConfig) -> int:
                 f"  episode {c.id:>5} {c.kind:<11} {c.task:<18} {c.steps:>4} steps "
                 f"{_mb(c.frame_bytes):>9}  deleted {when}: {c.deleted_reason}"
                 + (f"  (in datasets {', '.join(c.datasets)})" if c.datasets else "")
+                + (f"  ({c.children} episodes recorded from it)" if c.children else "")
             )
         if todo and not cfg.yes:
             print(

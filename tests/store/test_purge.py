@@ -8,7 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from store_helpers import insert_frame, insert_step, old_store_file, on_disk, three_in_a_dataset
+from store_helpers import (
+    insert_frame,
+    insert_step,
+    old_store_file,
+    on_disk,
+    record,
+    three_in_a_dataset,
+)
 
 from backend import store as st
 from backend.store.images import encode
@@ -19,6 +26,7 @@ def test_a_purged_episode_frees_its_disk_and_keeps_its_row(
 ) -> None:
     keep, gone, deleted = three_in_a_dataset(store)
     kept_before = st.get_steps(store, episode_id=keep, images=True)
+    replay = record(store, steps=4, kind="replay", parent_id=gone).id
     st.annotate_episode(store, episode_id=gone, labels=["bad-grasp"], notes="slipped")
     st.delete_episode(store, episode_id=gone, reason="bad grasp")
     st.delete_episode(store, episode_id=deleted, reason="kept in the bin")
@@ -27,6 +35,7 @@ def test_a_purged_episode_frees_its_disk_and_keeps_its_row(
 
     (c,) = st.purge_candidates(store, episode_ids=[gone])
     assert (c.steps, c.frames, c.datasets) == (12, 24, ["three"]) and c.frame_bytes > 0
+    assert c.children == 1  # the replay recorded from it
     done = st.purge_episodes(store, episode_ids=[gone])
     assert (done.purged, done.steps, done.frames) == ([gone], 12, 24)
     assert done.reusable_bytes >= c.frame_bytes  # the freed pages, reused by new recordings
@@ -50,6 +59,8 @@ def test_a_purged_episode_frees_its_disk_and_keeps_its_row(
     assert [s.to_dict() for s in kept_after] == [s.to_dict() for s in kept_before]
     for a, b in zip(kept_after, kept_before, strict=True):
         assert all(np.array_equal(a.images[k], b.images[k]) for k in ("wrist", "sts"))
+    assert len(st.get_steps(store, episode_id=replay, images=True)) == 4  # its own frames
+    assert st.get_episode(store, episode_id=replay).parent_id == gone
     st.restore_episode(store, episode_id=deleted)
     assert len(st.get_steps(store, episode_id=deleted, images=True)) == 12
     assert st.get_dataset(store, name="three").episode_ids == [keep, gone, deleted]

@@ -52,6 +52,7 @@ class PurgeCandidateOut(BaseModel):
     frames: int
     frame_bytes: int
     datasets: list[str]
+    children: int = Field(description="episodes recorded from it (replays), not deleted")
 
 
 class PurgeOut(BaseModel):
