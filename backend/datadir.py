@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -26,3 +27,26 @@ def resolve_inside(root: Path, *parts: str) -> Path:
     if candidate != base and base not in candidate.parents:
         raise ValueError(f"path {'/'.join(parts)!r} leaves the data folder {base}")
     return candidate
+
+
+def folder_usage(root: Path) -> dict[str, int]:
+    """Bytes on disk under each top-level entry of the data folder (the store file and
+    its WAL, job logs, checkpoints, exports, ...), largest first; links not followed."""
+    sizes: dict[str, int] = {}
+    if not root.is_dir():
+        return sizes
+    for entry in root.iterdir():
+        total = 0
+        if entry.is_symlink():
+            continue
+        if entry.is_file():
+            total = entry.stat().st_size
+        else:
+            for folder, _dirs, files in os.walk(entry):
+                for name in files:
+                    path = Path(folder) / name
+                    if not path.is_symlink():
+                        with contextlib.suppress(OSError):  # removed while we looked
+                            total += path.stat().st_size
+        sizes[entry.name] = total
+    return dict(sorted(sizes.items(), key=lambda kv: -kv[1]))

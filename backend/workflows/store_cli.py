@@ -34,9 +34,11 @@ class StoreInfoConfig:
 
 def run_info(cfg: StoreInfoConfig) -> int:
     from backend import store as st
+    from backend.datadir import folder_usage
 
     with _existing_store(cfg.data) as store:
         usage = st.store_usage(store)
+    folder = folder_usage(Path(usage.path).parent)
     print(f"store {usage.path}")
     print(
         f"  on disk {_mb(usage.file_bytes + usage.wal_bytes)} (file {_mb(usage.file_bytes)}, "
@@ -55,8 +57,14 @@ def run_info(cfg: StoreInfoConfig) -> int:
             f"  {usage.purgeable} deleted episodes still hold {_mb(usage.purgeable_bytes)} of "
             "frames: `sts-studio store purge` lists them, `--yes` removes them"
         )
+    others = {name: size for name, size in folder.items() if not name.startswith("studio.db")}
+    if others:
+        print(
+            "  beside it in the data folder: "
+            + ", ".join(f"{name} {_mb(size)}" for name, size in others.items())
+        )
     if cfg.json:
-        print(json.dumps(asdict(usage)))
+        print(json.dumps({**asdict(usage), "data_folder": folder}))
     return 0
 
 

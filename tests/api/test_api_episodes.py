@@ -180,6 +180,7 @@ def test_purge_a_deleted_episode_through_http(s: Served) -> None:
     e = record(s, "op", task="FlatHandleOpen", outcome="failure", failure_reason="dropped")["id"]
     usage = s.http.get("/store").json()
     assert usage["file_bytes"] > 0 and usage["purgeable"] == 0
+    assert usage["data_folder"]["studio.db"] == usage["file_bytes"]
     r = s.http.post("/store/purge", json={"episode_ids": [e], "confirm": True})
     assert r.status_code == 409 and "not deleted" in r.json()["detail"]
     s.http.delete(f"/episodes/{e}", params={"reason": "dropped the knob"})

@@ -19,9 +19,14 @@ def test_the_store_commands_list_then_purge_then_shrink(
         keep, gone, _ = three_in_a_dataset(store)
         st.delete_episode(store, episode_id=gone, reason="bad grasp")
     data = str(store_path.parent)
-    assert main(["store", "info", "--data", data]) == 0
+    (store_path.parent / "exports" / "a").mkdir(parents=True)
+    (store_path.parent / "exports" / "a" / "steps.csv").write_bytes(b"x" * 250_000)
+    assert main(["store", "info", "--data", data, "--json"]) == 0
     out = capsys.readouterr().out
     assert "1 deleted episodes still hold" in out and "raw         deleted" in out
+    assert "beside it in the data folder: exports 0.2 MB" in out
+    info = json.loads(out.splitlines()[-1])
+    assert info["data_folder"]["exports"] == 250_000 and info["purgeable"] == 1
     assert main(["store", "purge", "--data", data]) == 0  # lists only
     out = capsys.readouterr().out
     assert f"episode {gone:>5} raw" in out and "bad grasp" in out and "(in datasets three)" in out

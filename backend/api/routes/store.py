@@ -8,17 +8,19 @@ from typing import Any
 from fastapi import APIRouter
 
 from backend import store as st
-from backend.api.deps import StoreDep
+from backend.api.deps import DataDirDep, StoreDep
 from backend.api.routes.rig import ERRORS
 from backend.api.schemas.store import PurgeIn, PurgeOut, StoreUsageOut, VacuumOut
+from backend.datadir import folder_usage
 
 router = APIRouter(prefix="/store", tags=["store"])
 
 
 @router.get("", response_model=StoreUsageOut)
-def usage(store: StoreDep) -> Any:
-    """Size on disk, free pages, and episodes, steps and frame bytes per kind and status."""
-    return asdict(st.store_usage(store))
+def usage(store: StoreDep, data_dir: DataDirDep) -> Any:
+    """Size on disk, free pages, and episodes, steps and frame bytes per kind and status;
+    what else the data folder holds (job logs, checkpoints, exports)."""
+    return {**asdict(st.store_usage(store)), "data_folder": folder_usage(data_dir)}
 
 
 @router.post("/purge", response_model=PurgeOut, responses=ERRORS)

@@ -28,6 +28,9 @@ class StoreUsageOut(BaseModel):
     purgeable: int = Field(description="deleted episodes that still hold steps and frames")
     purgeable_bytes: int
     purged: int
+    data_folder: dict[str, int] = Field(
+        default_factory=dict, description="bytes under each top-level entry of the data folder"
+    )
 
 
 class PurgeIn(RequestBody):
