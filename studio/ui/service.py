@@ -26,6 +26,13 @@ class UiService:
 
     def start(self) -> None:
         self.app = UiApp(self.studio, self.host, self.port).start()
+        got = self.app.server.get_port()
+        if self.port and got != self.port:  # viser moves on to the next free port
+            log.warning(
+                "UI port %d is taken; the browser UI is on %s instead", self.port, self.app.url
+            )
+        else:
+            log.info("browser UI on %s", self.app.url)
 
     def stop(self) -> None:
         if self.app is not None:
