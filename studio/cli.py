@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import itertools
 import logging
 import os
 import sys
@@ -52,6 +53,19 @@ def _usage(commands: list[Command]) -> str:
     lines.append("commands:")
     lines += [f"  {c.name.ljust(width)}  {c.help}" for c in commands]
     return "\n".join(lines)
+
+
+def _did_you_mean(args: list[str], commands: list[Command]) -> str:
+    """``"; did you mean 'train'?"`` for a mistyped command, else ``""``."""
+    import difflib
+
+    names = [c.name for c in commands]
+    for n in (2, 1):  # "bench sensr" -> "bench sensor", "trian" -> "train"
+        typed = " ".join(args[:n])
+        close = difflib.get_close_matches(typed, names, n=3, cutoff=0.75)
+        if close:
+            return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
+    return ""
 
 
 def _resolve(spec: str) -> typing.Any:
@@ -115,7 +129,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not args or args[0] in ("-h", "--help", "help"):
             print(_usage(commands))
             return 0
-        print(f"sts-studio: unknown command {' '.join(args[:2])!r}\n", file=sys.stderr)
+        words = list(itertools.takewhile(lambda a: not a.startswith("-"), args[:2])) or args[:1]
+        print(
+            f"sts-studio: unknown command {' '.join(words)!r}{_did_you_mean(words, commands)}\n",
+            file=sys.stderr,
+        )
         print(_usage(commands), file=sys.stderr)
         return 2
     config_cls = _resolve(chosen.config)
