@@ -42,6 +42,7 @@ from backend.store.episodes import (
 )
 from backend.store.errors import (
     Conflict,
+    DatasetNotFound,
     EpisodeClosed,
     EpisodePurged,
     InvalidValue,
@@ -87,6 +88,7 @@ __all__ = [
     "Calibration",
     "Conflict",
     "Dataset",
+    "DatasetNotFound",
     "Episode",
     "EpisodeClosed",
     "EpisodeFilter",

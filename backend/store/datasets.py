@@ -15,7 +15,7 @@ from typing import Any
 from backend.store import values as v
 from backend.store.database import Store
 from backend.store.episodes import EpisodeFilter, matching_episode_ids
-from backend.store.errors import Conflict, InvalidValue, NotFound
+from backend.store.errors import Conflict, DatasetNotFound, InvalidValue, NotFound
 from backend.store.records import Dataset
 
 log = logging.getLogger(__name__)
@@ -150,7 +150,8 @@ def _from_row(r: dict[str, Any]) -> Dataset:
 def get_dataset(store: Store, *, name: str) -> Dataset:
     rows = list(store.db.query("SELECT * FROM datasets WHERE name = ?", (name,)))
     if not rows:
-        raise NotFound("dataset", name)
+        known = [r[0] for r in store.db.execute("SELECT name FROM datasets ORDER BY name")]
+        raise DatasetNotFound(name, known)
     return _from_row(rows[0])
 
 

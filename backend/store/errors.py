@@ -105,6 +105,19 @@ class NoActiveCalibration(NotFound):
         )
 
 
+class DatasetNotFound(NotFound):
+    """No dataset has this name; the message lists the names there are."""
+
+    def __init__(self, name: object, known: Iterable[str]) -> None:
+        self.what, self.key = "dataset", name
+        names = list(known)
+        StoreError.__init__(
+            self,
+            f"dataset {name!r} not found; known datasets: "
+            + (", ".join(names) if names else "none yet (collect demos, or save a Review search)"),
+        )
+
+
 class ModelNotFound(NotFound):
     """No registered model has this id; the message lists the ids there are."""
 

@@ -75,7 +75,7 @@ def test_datasets_freeze_a_selection_and_remember_the_query(store: st.Store) -> 
         st.create_dataset(store, name="x", episode_ids=[reps[0].id])
     with pytest.raises(st.InvalidValue, match="no episodes selected"):
         st.create_dataset(store, name="x", filter=st.EpisodeFilter(task="NoSuchTask"))
-    with pytest.raises(st.NotFound, match="dataset 'nope'"):
+    with pytest.raises(st.NotFound, match="dataset 'nope' not found; known datasets: raw-two, "):
         st.resolve_dataset(store, name="nope")
 
 
