@@ -308,7 +308,7 @@ class ReviewPanel:
                     handle.image = _decode(
                         st.get_frame(store, episode_id=ep.id, index=i, camera=cam)
                     )
-                except st.NotFound:
+                except (st.NotFound, st.EpisodePurged):  # purged since it was opened
                     handle.image = _BLANK
             k = i + 1
             x = sig.t
