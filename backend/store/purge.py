@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import shutil
 import tempfile
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime, timedelta
@@ -256,8 +257,6 @@ def vacuum(store: Store) -> VacuumResult:
     Refused (Conflict) while an episode is recording, since the copy holds the store's
     write lock throughout, and when the disk lacks room for the copy SQLite makes (about
     the size of the live data, in the temporary folder, then again through the WAL)."""
-    import time
-
     db = store.db
     recording = [
         int(r[0]) for r in db.execute("SELECT id FROM episodes WHERE status = 'recording'")
@@ -269,14 +268,20 @@ def vacuum(store: Store) -> VacuumResult:
         )
     before, wal = _file_sizes(store)
     live = max(0, before - _free_bytes(store))
-    folders = {Path(store.path).resolve().parent, Path(tempfile.gettempdir()).resolve()}
-    for folder in folders:
-        need = live * (2 if len(folders) == 1 else 1)
-        free = shutil.disk_usage(folder).free
-        if free < need:
+    # the copy goes to the temporary folder, then back through the WAL beside the store:
+    # twice the live data where both are on one file system
+    need: dict[int, int] = {}  # file system -> bytes
+    where: dict[int, Path] = {}
+    for folder in (Path(store.path).resolve().parent, Path(tempfile.gettempdir()).resolve()):
+        dev = folder.stat().st_dev
+        where.setdefault(dev, folder)
+        need[dev] = need.get(dev, 0) + live
+    for dev, needed in need.items():
+        free = shutil.disk_usage(where[dev]).free
+        if free < needed:
             raise Conflict(
-                f"vacuum needs about {need / 1e6:.0f} MB free in {folder} to copy the store; "
-                f"{free / 1e6:.0f} MB are free (the freed pages are reused by new "
+                f"vacuum needs about {needed / 1e6:.0f} MB free in {where[dev]} to copy the "
+                f"store; {free / 1e6:.0f} MB are free (the freed pages are reused by new "
                 "recordings meanwhile)"
             )
     t0 = time.perf_counter()

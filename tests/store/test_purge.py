@@ -113,7 +113,21 @@ def test_older_than_picks_by_deletion_time(store: st.Store) -> None:
     assert [c.id for c in st.purge_candidates(store)] == [a, b]
 
 
-def test_vacuum_waits_for_no_recording(store: st.Store) -> None:
+def test_vacuum_waits_for_no_recording_and_for_room_to_copy(
+    store: st.Store, store_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import shutil
+
+    from backend.store import purge
+
+    three_in_a_dataset(store)
+    before = on_disk(store_path)
+    usage = shutil.disk_usage(store_path.parent)
+    monkeypatch.setattr(purge.shutil, "disk_usage", lambda _p: usage._replace(free=1000))
+    with pytest.raises(st.Conflict, match=r"vacuum needs about .* MB free in .* 0 MB are free"):
+        st.vacuum(store)
+    assert on_disk(store_path) == before
+    monkeypatch.undo()
     ep = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
     with pytest.raises(st.Conflict, match=f"episode {ep.id} is recording"):
         st.vacuum(store)
