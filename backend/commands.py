@@ -79,6 +79,12 @@ COMMANDS = [
         help="remove the steps and frames of deleted episodes for good (lists them without --yes); --vacuum shrinks the file",
     ),
     Command(
+        name="store backup",
+        config="backend.workflows.store_cli:StoreBackupConfig",
+        run="backend.workflows.store_cli:run_backup",
+        help="a consistent, compact copy of the store file, safe while the studio runs",
+    ),
+    Command(
         name="rig check",
         config="backend.rig.check:RigCheckConfig",
         run="backend.rig.check:run",

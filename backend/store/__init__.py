@@ -64,17 +64,19 @@ from backend.store.jobs import (
     request_cancel,
     update_job,
 )
-from backend.store.models import get_model, list_models, register_model
-from backend.store.purge import (
+from backend.store.maintenance import (
+    BackupResult,
     PurgeCandidate,
     PurgeResult,
     StoreUsage,
     VacuumResult,
+    backup,
     purge_candidates,
     purge_episodes,
     store_usage,
     vacuum,
 )
+from backend.store.models import get_model, list_models, register_model
 from backend.store.recording import abort_episode, append_step, begin_episode, finish_episode
 from backend.store.records import Calibration, Dataset, Episode, Frame, Job, Model, Page, Step
 from backend.store.recovery import INTERRUPTED, recover_interrupted
@@ -85,6 +87,7 @@ __all__ = [
     "DEFAULT_FILE_NAME",
     "INTERRUPTED",
     "SCHEMA_VERSION",
+    "BackupResult",
     "Calibration",
     "Conflict",
     "Dataset",
@@ -118,6 +121,7 @@ __all__ = [
     "active_calibration",
     "annotate_episode",
     "append_step",
+    "backup",
     "begin_episode",
     "correct_switch_step",
     "create_calibration",

@@ -54,7 +54,7 @@ class Episode(Record):
     step_count: int
     #: when it was soft-deleted (None: not deleted, or deleted before schema 6)
     deleted_at: str | None = None
-    #: when its steps and frames were purged (:func:`backend.store.purge.purge_episodes`)
+    #: when its steps and frames were purged (:func:`backend.store.maintenance.purge_episodes`)
     purged_at: str | None = None
 
 

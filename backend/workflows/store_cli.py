@@ -1,5 +1,5 @@
-"""``sts-studio store info`` and ``sts-studio store purge``: what the store file holds,
-and getting the disk of deleted episodes back (:mod:`backend.store.purge`)."""
+"""``sts-studio store info|purge|backup``: what the store file holds, getting the disk of
+deleted episodes back, and a consistent copy (:mod:`backend.store.maintenance`)."""
 
 from __future__ import annotations
 
@@ -164,4 +164,30 @@ def run_purge(cfg: StorePurgeConfig) -> int:
             )
     if cfg.json:
         print(json.dumps(summary))
+    return 0
+
+
+@dataclass(frozen=True)
+class StoreBackupConfig:
+    path: Path = field(
+        metadata={"help": "the backup file to write (never overwritten)", "positional": True}
+    )
+    data: Path | None = field(default=None, metadata=DATA)
+    json: bool = field(default=False, metadata=JSON)
+
+
+def run_backup(cfg: StoreBackupConfig) -> int:
+    from backend import store as st
+
+    with _existing_store(cfg.data) as store:
+        try:
+            result = st.backup(store, cfg.path)
+        except st.StoreError as exc:
+            raise ConfigError(str(exc)) from None
+    print(
+        f"backed up {result.episodes} episodes to {result.path} ({_mb(result.file_bytes)}, "
+        f"{result.seconds:.1f} s); open it with --data on a folder holding it as studio.db"
+    )
+    if cfg.json:
+        print(json.dumps(asdict(result)))
     return 0

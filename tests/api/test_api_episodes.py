@@ -202,3 +202,11 @@ def test_purge_a_deleted_episode_through_http(s: Served) -> None:
     v = s.http.post("/store/vacuum")
     assert v.status_code == 200, v.text
     assert v.json()["file_bytes_after"] < v.json()["file_bytes_before"]
+
+    b = s.http.post("/store/backup", json={"name": "before-upgrade"})
+    assert b.status_code == 201, b.text
+    assert b.json()["path"] == "backups/before-upgrade.db" and b.json()["episodes"] >= 1
+    assert (s.studio.data_dir / "backups" / "before-upgrade.db").stat().st_size > 0
+    again = s.http.post("/store/backup", json={"name": "before-upgrade"})
+    assert again.status_code == 409 and "already exists" in again.json()["detail"]
+    assert s.http.post("/store/backup", json={"name": "../x"}).status_code == 422

@@ -118,12 +118,12 @@ def test_vacuum_waits_for_no_recording_and_for_room_to_copy(
 ) -> None:
     import shutil
 
-    from backend.store import purge
+    from backend.store import maintenance
 
     three_in_a_dataset(store)
     before = on_disk(store_path)
     usage = shutil.disk_usage(store_path.parent)
-    monkeypatch.setattr(purge.shutil, "disk_usage", lambda _p: usage._replace(free=1000))
+    monkeypatch.setattr(maintenance.shutil, "disk_usage", lambda _p: usage._replace(free=1000))
     with pytest.raises(st.Conflict, match=r"vacuum needs about .* MB free in .* 0 MB are free"):
         st.vacuum(store)
     assert on_disk(store_path) == before
@@ -149,3 +149,35 @@ def test_an_episode_deleted_before_schema_6_can_be_purged(store_path: Path) -> N
         assert st.purge_candidates(store, older_than_days=0) == []  # no deletion time
         done = st.purge_episodes(store, episode_ids=[1])
         assert (done.steps, done.frames) == (1, 1)
+
+
+def test_a_backup_is_a_whole_copy_taken_while_recording(store: st.Store, tmp_path: Path) -> None:
+    done = three_in_a_dataset(store)
+    live = st.begin_episode(store, kind="raw", task="FlatHandleOpen")
+    st.append_step(
+        store, episode_id=live.id, t=0.0, measured_pose=[0.5, 0, 0.3, 1, 0, 0, 0],
+        desired_pose=[0.5, 0, 0.3, 1, 0, 0, 0], sts_mode="tactile",
+    )  # fmt: skip
+    target = tmp_path / "backups" / "studio.db"
+    target.parent.mkdir()
+    result = st.backup(store, target)
+    assert result.episodes == 4 and result.file_bytes == target.stat().st_size
+    assert not list(target.parent.glob(".*partial"))
+    with st.Store.open(target) as copy:  # a recording caught mid-way reads as aborted
+        caught = st.get_episode(copy, episode_id=live.id)
+        assert caught.status == "aborted" and "backed up" in (caught.abort_reason or "")
+        assert len(st.get_steps(copy, episode_id=live.id)) == 1
+        assert st.get_dataset(copy, name="three").episode_ids == done
+        for i in done:
+            a = st.get_steps(store, episode_id=i, images=True)
+            b = st.get_steps(copy, episode_id=i, images=True)
+            assert [s.to_dict() for s in a] == [s.to_dict() for s in b]
+            pairs = zip(a, b, strict=True)
+            assert all(np.array_equal(x.images["sts"], y.images["sts"]) for x, y in pairs)
+    assert st.get_episode(store, episode_id=live.id).status == "recording"  # untouched
+    with pytest.raises(st.Conflict, match="already exists"):
+        st.backup(store, target)
+    with pytest.raises(st.Conflict, match="is the store itself"):
+        st.backup(store, store.path)
+    with pytest.raises(st.InvalidValue, match="does not exist"):
+        st.backup(store, tmp_path / "nowhere" / "x.db")

@@ -49,3 +49,18 @@ def test_the_store_commands_list_then_purge_then_shrink(
     with pytest.raises(SystemExit):
         main(["store", "info", "--data", str(store_path.parent / "nope")])
     assert "no studio store in" in capsys.readouterr().err
+
+
+def test_store_backup_writes_a_copy_once(
+    store_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with st.Store.open(store_path) as store:
+        three_in_a_dataset(store)
+    target = tmp_path / "backup.db"
+    assert main(["store", "backup", str(target), "--data", str(store_path.parent), "--json"]) == 0
+    out = capsys.readouterr().out
+    assert f"backed up 3 episodes to {target}" in out
+    assert json.loads(out.splitlines()[-1])["file_bytes"] == target.stat().st_size
+    with pytest.raises(SystemExit) as exit_:
+        main(["store", "backup", str(target), "--data", str(store_path.parent)])
+    assert exit_.value.code == 2 and "already exists" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""The store file: its usage, purging deleted episodes for good, VACUUM."""
+"""The store file: its usage, purging deleted episodes for good, VACUUM, backups."""
 
 from __future__ import annotations
 
@@ -10,8 +10,15 @@ from fastapi import APIRouter
 from backend import store as st
 from backend.api.deps import DataDirDep, StoreDep
 from backend.api.routes.rig import ERRORS
-from backend.api.schemas.store import PurgeIn, PurgeOut, StoreUsageOut, VacuumOut
-from backend.datadir import folder_usage
+from backend.api.schemas.store import (
+    BackupIn,
+    BackupOut,
+    PurgeIn,
+    PurgeOut,
+    StoreUsageOut,
+    VacuumOut,
+)
+from backend.datadir import folder_usage, resolve_inside
 
 router = APIRouter(prefix="/store", tags=["store"])
 
@@ -45,3 +52,17 @@ def purge(store: StoreDep, body: PurgeIn) -> Any:
 def vacuum(store: StoreDep) -> Any:
     """Rewrite the file without its free pages (409 while an episode is recording)."""
     return asdict(st.vacuum(store))
+
+
+@router.post("/backup", response_model=BackupOut, status_code=201, responses=ERRORS)
+def backup(store: StoreDep, data_dir: DataDirDep, body: BackupIn) -> Any:
+    """A consistent copy of the store at ``<data>/backups/<name>.db`` (never overwritten),
+    taken while the studio runs."""
+    try:
+        target = resolve_inside(data_dir, "backups", f"{body.name}.db")
+    except ValueError as exc:
+        raise st.InvalidValue("name", str(exc)) from None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    result = asdict(st.backup(store, target))
+    result["path"] = str(target.relative_to(data_dir.resolve()))
+    return result

@@ -1,4 +1,4 @@
-"""Bodies of ``/store``: the file's usage, purging deleted episodes, VACUUM."""
+"""Bodies of ``/store``: the file's usage, purging deleted episodes, VACUUM, backups."""
 
 from __future__ import annotations
 
@@ -68,4 +68,17 @@ class PurgeOut(BaseModel):
 class VacuumOut(BaseModel):
     file_bytes_before: int
     file_bytes_after: int
+    seconds: float
+
+
+class BackupIn(RequestBody):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")] = Field(
+        description="the backup's name: <data>/backups/<name>.db"
+    )
+
+
+class BackupOut(BaseModel):
+    path: str = Field(description="inside the data folder")
+    file_bytes: int
+    episodes: int
     seconds: float

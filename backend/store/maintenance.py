@@ -1,4 +1,4 @@
-"""Freeing disk: purging soft-deleted episodes, the store file's usage, VACUUM.
+"""The store file: its usage, purging soft-deleted episodes, VACUUM, backups.
 
 Deleting an episode (:func:`backend.store.episodes.delete_episode`) only hides it: its
 steps and frames stay in the file, so a mistake can be undone. A lab that records for
@@ -291,3 +291,62 @@ def vacuum(store: Store) -> VacuumResult:
     after, wal_after = _file_sizes(store)
     log.info("store vacuumed: %d -> %d bytes in %.1f s", before + wal, after + wal_after, seconds)
     return VacuumResult(before + wal, after + wal_after, seconds)
+
+
+#: the abort reason, in a backup, of an episode that was recording when it was taken
+BACKED_UP_RECORDING = "still recording when the store was backed up"
+
+
+@dataclass(frozen=True)
+class BackupResult:
+    path: str
+    file_bytes: int
+    episodes: int
+    seconds: float
+
+
+def backup(store: Store, target: Path | str) -> BackupResult:
+    """A consistent, compact copy of the whole store at ``target`` while the studio runs.
+
+    SQLite's ``VACUUM INTO`` reads one snapshot (recordings go on meanwhile; an episode
+    recording at that moment is copied as far as it had got, and marked aborted in the
+    copy, :data:`BACKED_UP_RECORDING`) and leaves out the free pages. The copy is written beside the
+    target and renamed once SQLite's quick check passes on it, so ``target`` is either
+    absent or whole. Refuses (Conflict) a target that exists or the store file itself.
+    Copying ``studio.db`` with ``cp`` instead can tear: the WAL beside it holds the latest
+    pages."""
+    import sqlite3
+
+    target = Path(target).expanduser().resolve()
+    if target == Path(store.path).resolve():
+        raise Conflict(f"{target} is the store itself; back it up to another file")
+    if target.exists():
+        raise Conflict(f"{target} already exists; choose another name (a backup never overwrites)")
+    if not target.parent.is_dir():
+        raise InvalidValue("target", f"folder {target.parent} does not exist")
+    partial = target.with_name(f".{target.name}.partial")
+    partial.unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    try:
+        store.db.execute("VACUUM INTO ?", (str(partial),))
+        check = sqlite3.connect(partial, isolation_level=None)
+        try:
+            ok = check.execute("PRAGMA quick_check").fetchone()[0]
+            (episodes,) = check.execute("SELECT count(*) FROM episodes").fetchone()
+            # in the copy, an episode that was recording ends where the snapshot did
+            check.execute(
+                "UPDATE episodes SET status = 'aborted', abort_reason = ?, ended_at = ?"
+                " WHERE status = 'recording'",
+                (BACKED_UP_RECORDING, v.now_iso()),
+            )
+        finally:
+            check.close()
+        if ok != "ok":
+            raise Conflict(f"the copy failed SQLite's check ({ok}); nothing was written")
+        partial.rename(target)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+    seconds = time.perf_counter() - t0
+    log.info("store backed up to %s (%d episodes) in %.1f s", target, episodes, seconds)
+    return BackupResult(str(target), target.stat().st_size, int(episodes), seconds)
