@@ -46,6 +46,7 @@ STATUS: dict[type[Exception], int] = {
     st.Conflict: 409,
     st.EpisodePurged: 410,
     st.StoreBusy: 503,
+    st.StoreFull: 507,  # Insufficient Storage
     st.StoreClosed: 503,
     ActionError: 422,
     UnknownTaskError: 422,

@@ -69,6 +69,9 @@ class Recorder:
         self.sts_sensor = sts_sensor
         self.open: OpenEpisode | None = None
         self.last_aborted: OpenEpisode | None = None  # the episode abort() ended last
+        #: (episode id, reason) of the last abort, until the next begin: what a program
+        #: that still reaches for its recording is told
+        self._aborted_why: tuple[int, str] | None = None
 
     def _store(self) -> st.Store:
         if self.store is None:
@@ -99,6 +102,7 @@ class Recorder:
             begin_kwargs["settings"] = settings
         ep = st.begin_episode(self._store(), **begin_kwargs)
         self.open = OpenEpisode(ep.id, ep.kind, ep.task, owner)
+        self._aborted_why = None
         return ep
 
     def record(
@@ -166,16 +170,26 @@ class Recorder:
             return None
         self.open = None
         self.last_aborted = ep
+        self._aborted_why = (ep.id, reason)
         try:
             out = st.abort_episode(self._store(), episode_id=ep.id, reason=reason)
-        except st.StoreError:
-            log.exception("could not abort episode %d", ep.id)
+        except st.StoreError as exc:  # e.g. the full disk that stopped the recording
+            log.error(
+                "episode %d stopped recording (%s) but could not be marked aborted: %s; "
+                "the next start of the studio marks it",
+                ep.id,
+                reason,
+                exc,
+            )
             return None
         log.warning("episode %d aborted: %s", ep.id, reason)
         return out
 
     def _require_open(self) -> OpenEpisode:
         if self.open is None:
+            if self._aborted_why is not None:
+                episode_id, why = self._aborted_why
+                raise RecordingError(f"episode {episode_id} is no longer recording: {why}")
             raise RecordingError("no episode is recording; begin one first")
         return self.open
 

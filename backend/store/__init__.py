@@ -54,6 +54,7 @@ from backend.store.errors import (
     StoreBusy,
     StoreClosed,
     StoreError,
+    StoreFull,
 )
 from backend.store.export import export_episode
 from backend.store.jobs import (
@@ -114,6 +115,7 @@ __all__ = [
     "StoreBusy",
     "StoreClosed",
     "StoreError",
+    "StoreFull",
     "StoreUsage",
     "VacuumResult",
     "abort_episode",

@@ -22,12 +22,22 @@ from typing import Literal
 import sqlite_utils
 
 from backend.store import recovery, schema
-from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClosed
+from backend.store.errors import InvalidValue, SchemaError, StoreBusy, StoreClosed, StoreFull
 from backend.store.images import LOSSLESS
 
 log = logging.getLogger(__name__)
 
 DEFAULT_FILE_NAME = "studio.db"
+
+
+def _is_full(exc: BaseException) -> bool:
+    """SQLite's SQLITE_FULL: the disk or file system is full (or the file at its cap)."""
+    if not isinstance(exc, sqlite3.OperationalError):
+        return False
+    code = getattr(exc, "sqlite_errorcode", None)  # Python 3.11+
+    return code == sqlite3.SQLITE_FULL if code is not None else "is full" in str(exc)
+
+
 #: the most of a store file SQLite maps into memory for reading (see ``Store._connect``)
 MMAP_BYTES = 1 << 30
 WristFormat = Literal["jpeg", "png", "zstd"]
@@ -195,10 +205,12 @@ class Store:
             raise
         try:
             yield db
-        except BaseException:
+            db.execute("COMMIT")
+        except BaseException as exc:
             db.rollback()
+            if _is_full(exc):
+                raise StoreFull(self.path) from exc
             raise
-        db.execute("COMMIT")
 
     def integrity_check(self) -> str:
         """``PRAGMA integrity_check``: ``"ok"`` or the problems SQLite found."""

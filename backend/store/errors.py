@@ -86,6 +86,18 @@ class StoreBusy(StoreError):
     """Another connection held the write lock for longer than the busy timeout (HTTP 503)."""
 
 
+class StoreFull(StoreError):
+    """The disk (or file system) holding the store is full: the write was rolled back
+    (HTTP 507). Nothing committed is lost; a recording in progress is aborted."""
+
+    def __init__(self, path: object) -> None:
+        super().__init__(
+            f"the disk holding the store {path} is full, so nothing more can be written: "
+            "free space there (sts-studio store info shows what the data folder holds; "
+            "sts-studio store purge removes deleted episodes) and try again"
+        )
+
+
 class StoreClosed(StoreError):
     """The store was used after :meth:`Store.close`."""
 

@@ -19,6 +19,7 @@ from typing import Protocol
 import sqlite_utils
 
 from backend.store import values as v
+from backend.store.errors import StoreError
 from backend.store.procs import is_running
 
 log = logging.getLogger(__name__)
@@ -74,8 +75,16 @@ def abort_unfinished(store: RecordingStore) -> list[int]:
     """
     ended = []
     for episode_id in sorted(store.recording):
-        with store.write() as db:
-            aborted = db.execute(_ABORT, (CLOSED, v.now_iso(), episode_id)).rowcount == 1
+        try:
+            with store.write() as db:
+                aborted = db.execute(_ABORT, (CLOSED, v.now_iso(), episode_id)).rowcount == 1
+        except StoreError as exc:  # e.g. a full disk: closing must still close
+            log.warning(
+                "episode %d could not be marked aborted (%s); the next start marks it",
+                episode_id,
+                exc,
+            )
+            aborted = False
         store.recording.discard(episode_id)
         if aborted:
             log.info("episode %d: aborted (%s)", episode_id, CLOSED)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from backend.rig.core import RigCore
+from backend.rig.errors import RecordingError
 from backend.rig.lease import Lease
 from backend.rig.programs import ProgramCancelled, ProgramHandle
 from backend.rig.robot import RobotBackend
@@ -90,6 +91,11 @@ class HeadlessRig:
             return handle.wait(0)
         except SimError as exc:  # the program's own call into the twin failed
             raise self._episode_failed(f"the twin failed: {exc}") from exc
+        except RecordingError as exc:
+            if recorder.last_aborted is None:
+                raise
+            # the rig aborted the recording under the program (e.g. the disk filled)
+            raise self._episode_failed(str(exc)) from exc
         except ProgramCancelled:
             error = self.core.step_error
             if error is None or self.backend.kind != "twin":

@@ -40,6 +40,15 @@ def test_a_new_rig_error_falls_back_to_its_base_class():
     assert status_for(KeyError) is None  # not a domain error: stays a 500
 
 
+def test_the_store_states_map_to_their_own_statuses():
+    from backend import store as st
+
+    assert status_for(st.StoreFull) == 507  # insufficient storage
+    assert status_for(st.EpisodePurged) == 410  # gone
+    assert status_for(st.DatasetNotFound) == 404
+    assert status_for(st.StoreBusy) == 503
+
+
 def test_an_unlisted_rig_error_is_answered_with_its_base_status_and_name():
     class Unforeseen(errors.RigError):
         pass
