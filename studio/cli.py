@@ -17,6 +17,7 @@ import sys
 import typing
 from collections.abc import Sequence
 
+from backend.store.errors import StoreError
 from sim.configs import Command, ConfigError
 from sim.render_env import apply_render_defaults
 from studio.cli_options import add_config_arguments, config_from_namespace
@@ -162,6 +163,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.exit(2, f"sts-studio {chosen.name}: error: {exc.naming(option_names(parser))}\n")
     except KeyboardInterrupt:
         return 130
+    except StoreError as exc:  # the store's state, not the command line: a full disk, a
+        # store from a newer studio, one locked for too long; the message says what to do
+        print(f"sts-studio {chosen.name}: {exc}", file=sys.stderr)
+        return 1
     return int(result or 0)
 
 
