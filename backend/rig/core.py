@@ -138,6 +138,10 @@ class RigCore:
                 )
             except st.StoreError as exc:
                 self.recorder.abort(f"recording failed: {exc}")
+            except Exception as exc:  # a disk's I/O error, a bug: the recording ends,
+                # the rig (and the arm it holds) goes on
+                log.exception("recording failed")
+                self.recorder.abort(f"recording failed: {type(exc).__name__}: {exc}")
         self.robot.last_action = None
         snap = dataclasses.replace(
             snap,

@@ -57,3 +57,33 @@ def test_a_rig_recording_onto_a_full_disk_aborts_and_says_why(store: st.Store) -
     ep = st.get_episode(store, episode_id=result.episode_id)
     assert ep.status == "aborted" and "recording failed" in (ep.abort_reason or "")
     assert len(st.get_steps(store, episode_id=ep.id)) == ep.step_count > 0
+
+
+def test_any_failure_to_record_a_step_ends_the_recording_not_the_rig(
+    store: st.Store, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from backend.rig import recorder as recorder_module
+    from backend.workflows.headless import HeadlessRig
+    from backend.workflows.service import collect_demos
+
+    real = recorder_module.st.append_step
+    calls = []
+
+    def flaky(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 5:
+            raise OSError(5, "Input/output error")  # what a failing disk answers
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(recorder_module.st, "append_step", flaky)
+    rig = HeadlessRig(store=store)
+    try:
+        (result,) = collect_demos(rig, "GlassKnobOpen", [0])
+        assert result.outcome == "aborted" and "OSError" in result.reason
+        rig.core.tick()  # the rig goes on
+        assert rig.core.fault is None
+    finally:
+        rig.close()
+    ep = st.get_episode(store, episode_id=result.episode_id)
+    assert ep.status == "aborted" and "Input/output error" in (ep.abort_reason or "")
+    assert ep.step_count == 4
