@@ -131,11 +131,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(_usage(commands))
             return 0
         words = list(itertools.takewhile(lambda a: not a.startswith("-"), args[:2])) or args[:1]
+        group = [c for c in commands if c.name.startswith(args[0] + " ")]
+        if group and args[1:2] in (["-h"], ["--help"]):  # "sts-studio bench --help"
+            print(_usage(group))
+            return 0
+        if group and len(words) < 2:  # "sts-studio bench": which bench?
+            print(
+                f"sts-studio: {args[0]!r} needs one of: "
+                + ", ".join(c.name.split(" ", 1)[1] for c in group)
+                + f"  (e.g. sts-studio {group[0].name} --help)\n",
+                file=sys.stderr,
+            )
+            print(_usage(group), file=sys.stderr)
+            return 2
         print(
             f"sts-studio: unknown command {' '.join(words)!r}{_did_you_mean(words, commands)}\n",
             file=sys.stderr,
         )
-        print(_usage(commands), file=sys.stderr)
+        print(_usage(group or commands), file=sys.stderr)
         return 2
     config_cls = _resolve(chosen.config)
     parser = argparse.ArgumentParser(prog=f"sts-studio {chosen.name}", description=chosen.help)

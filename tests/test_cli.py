@@ -23,6 +23,25 @@ def test_a_mistyped_command_is_named_with_what_was_meant(
     assert "unknown command 'xyzzy'\n" in capsys.readouterr().err
 
 
+def test_a_command_group_alone_lists_its_commands(capsys: pytest.CaptureFixture[str]) -> None:
+    for typed in (["bench"], ["store", "--yes"]):
+        assert main(typed) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"sts-studio: {typed[0]!r} needs one of: ")
+        assert "did you mean" not in err  # no guess at one of them
+    assert main(["bench"]) == 2
+    err = capsys.readouterr().err
+    assert "codecs, deformation, idle, rig, sensor, sim, store, train, ui" in err
+    assert "  bench sensor  " in err and "  train  " not in err  # only the group's rows
+    assert main(["store", "purg"]) == 2  # a typo inside a group lists the group
+    err = capsys.readouterr().err
+    assert "did you mean 'store purge'?" in err and "  store backup  " in err
+    assert "  bench sensor  " not in err
+    assert main(["bench", "--help"]) == 0  # asked for: the group's list, no error
+    out = capsys.readouterr().out
+    assert "  bench sensor  " in out and "  store info  " not in out
+
+
 def test_a_store_the_command_cannot_use_is_an_error_line_not_a_traceback(
     tmp_path, capsys: pytest.CaptureFixture[str]
 ) -> None:
