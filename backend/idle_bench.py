@@ -26,8 +26,10 @@ import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from sim.configs import ConfigError
+from sim.host import HostWatch, describe
 from sim.render_env import apply_render_defaults
 
 TARGET_PERCENT = 5.0
@@ -121,11 +123,14 @@ def measure(cfg: BenchIdleConfig) -> dict[str, float]:
 
 
 def run(cfg: BenchIdleConfig) -> int:
-    result = measure(cfg)
+    with HostWatch() as host:
+        result: dict[str, Any] = dict(measure(cfg))
+    result["machine"] = host.facts()
     print(
         f"idle studio: {result['cpu_percent_of_a_core']:.1f} % of a core over "
         f"{result['seconds']:.0f} s (target < {TARGET_PERCENT:.0f} %; load {result['load_avg']:.1f})"
     )
+    print(describe(result["machine"]))
     if cfg.json:
         print(json.dumps(result))
     return 0

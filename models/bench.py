@@ -28,6 +28,7 @@ from models.profiles import PROFILES, get_profile
 from models.synthetic import make_episodes
 from models.trainer import Progress, Trainer
 from sim.configs import ConfigError
+from sim.host import HostWatch, describe
 
 log = logging.getLogger(__name__)
 BENCH_OBSERVATIONS = (WRIST_RGB, STS_RGB, REL_POSE)
@@ -124,8 +125,11 @@ def run(config: BenchTrainConfig) -> int:
     if config.beside_studio:
         from models.bench_beside import measure_beside, print_beside
 
-        result = measure_beside(config.profiles[0], config.steps)
+        with HostWatch() as host:
+            result = measure_beside(config.profiles[0], config.steps)
+        result["machine"] = host.facts()
         print_beside(result)
+        print(describe(result["machine"]))
         if config.json:
             print(json.dumps(result))
         return 0
@@ -133,12 +137,16 @@ def run(config: BenchTrainConfig) -> int:
         torch.set_num_threads(config.threads)
     episodes = make_episodes(n_episodes=4, steps=30, width=212, height=120, seed=0)
     results = {}
-    for name in config.profiles:
-        steps = config.paper_steps if name == "paper" else config.steps
-        log.info("bench train: %s, %d timed steps", name, steps)
-        results[name] = bench_profile(
-            name, steps, config.inference_calls, episodes, config.device, config.precision
-        )
+    with HostWatch() as host:
+        for name in config.profiles:
+            steps = config.paper_steps if name == "paper" else config.steps
+            log.info("bench train: %s, %d timed steps", name, steps)
+            results[name] = bench_profile(
+                name, steps, config.inference_calls, episodes, config.device, config.precision
+            )
+    machine = host.facts()
+    if config.device.startswith("cuda"):
+        machine["gpu"] = torch.cuda.get_device_name(torch.device(config.device))
     print(
         f"training bench: wrist+sts+pose, 212x120 synthetic images, {torch.get_num_threads()} threads,"
         f" device {config.device}"
@@ -153,6 +161,7 @@ def run(config: BenchTrainConfig) -> int:
             f"{name:<10}  {r['precision'] + layout:>9}  {r['samples_per_s']:>9.1f}"
             f"  {r['loader_share']:>12.3f}  {r['inference_ms']:>12.1f}"
         )
+    print(describe(machine) + (f"; GPU {machine['gpu']}" if "gpu" in machine else ""))
     if config.json:
-        print(json.dumps({"profiles": results}))
+        print(json.dumps({"profiles": results, "machine": machine}))
     return 0

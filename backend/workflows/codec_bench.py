@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import io
 import logging
-import os
 import statistics
 import time
 from collections.abc import Callable, Sequence
@@ -392,7 +391,6 @@ def measure(cfg: BenchCodecsConfig, scratch: Path) -> dict[str, Any]:
         "episodes": [ep["id"] for ep in episodes],
         "frames": {c: sum(len(ep[c]) for ep in episodes) for c in ("sts", "wrist")},
         "contact_steps": int(sum(ep["contact"].sum() for ep in episodes)),
-        "load_avg": os.getloadavg()[0],
         "rows": rows,
     }
 
@@ -401,7 +399,7 @@ def _table(result: dict[str, Any]) -> str:
     head = f"{'camera':<7}{'codec':<27}{'KB/fr':>7}{'enc ms':>8}{'dec/120':>9}{'PSNR':>6}  F~ err % FS mean | p95 (Fx Fy Fz tz)"
     lines = [
         f"episodes {result['episodes']}, frames {result['frames']}, contact steps "
-        f"{result['contact_steps']}, load {result['load_avg']:.1f}",
+        f"{result['contact_steps']}",
         head,
     ]
     for r in result["rows"]:

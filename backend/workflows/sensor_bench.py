@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -33,6 +32,7 @@ import numpy as np
 
 from backend.workflows.calibration_run import MAX_PRESSES, MAX_SHEAR_SETS, MAX_TWIST_SETS
 from sim.configs import ConfigError
+from sim.host import HostWatch, describe
 
 log = logging.getLogger(__name__)
 
@@ -164,10 +164,6 @@ def _measure(cfg: SensorBenchConfig) -> dict:
         "scene_render_ms": float(np.median(renders[2])) if renders[2] else float("nan"),
         "motions": "calibration run (presses, shears, twists against the locked glass knob)",
         "wall_s": time.perf_counter() - t_start,
-        # the machine's 1-minute load average at the end, and its cores: the figures
-        # above are wall-clock medians, and another busy process moves them
-        "load_avg": os.getloadavg()[0],
-        "cores": os.cpu_count(),
     }
 
 
@@ -210,14 +206,16 @@ def _table(result: dict) -> str:
         f"{'saturated':<16}{result['saturated_frames']:>10}  frames where the gel model hit a bound"
     )
     lines.append("")
-    lines.append(f"machine: load {result['load_avg']:.2f} on {result['cores']} cores")
+    lines.append(describe(result["machine"]))
     lines.append(f"motions: {result['motions']}")
     lines.append(f"samples {result['samples']}, e ranges {result['ranges']}")
     return "\n".join(lines)
 
 
 def run(cfg: SensorBenchConfig) -> int:
-    result = _measure(cfg)
+    with HostWatch() as host:
+        result = _measure(cfg)
+    result["machine"] = host.facts()
     print(_table(result))
     if cfg.json:
         print(json.dumps(result, sort_keys=True))

@@ -30,6 +30,7 @@ from typing import Any, Literal
 import numpy as np
 
 from sim.configs import ConfigError
+from sim.host import HostWatch, describe
 
 log = logging.getLogger(__name__)
 
@@ -233,31 +234,35 @@ def run_in_scratch(
     """A benchmark's ``run``: ``measure(cfg, folder)`` in a scratch folder of
     ``cfg.data`` (see :func:`scratch_folder`), then its table, and with ``cfg.json`` the
     result as one JSON object on the last line."""
-    with scratch_folder(cfg.data, name) as scratch:
+    with scratch_folder(cfg.data, name) as scratch, HostWatch() as host:
         result = measure(cfg, scratch)
+    result["machine"] = host.facts()
     print(table(result))
+    print(describe(result["machine"]))
     if cfg.json:
         print(json.dumps(result))
     return 0
 
 
 def run(config: BenchStoreConfig) -> int:
-    with scratch_folder(config.data, "store", keep=config.keep) as folder:
+    with scratch_folder(config.data, "store", keep=config.keep) as folder, HostWatch() as host:
         figures = measure(config, folder)
     figures["config"] = {
         k: (str(val) if isinstance(val, Path) else val) for k, val in asdict(config).items()
     }
     figures["targets"] = TARGETS
+    figures["machine"] = host.facts()
     figures["meets_targets"] = all(figures[k] <= limit for k, limit in TARGETS.items())
     rows = [
         (k, figures[k], TARGETS.get(k))
         for k in figures
-        if k not in ("config", "targets", "meets_targets")
+        if k not in ("config", "targets", "meets_targets", "machine")
     ]
     print(f"{'figure':<22}{'value':>12}  target")
     for k, val, target in rows:
         print(f"{k:<22}{val:>12}  {'<= ' + str(target) if target is not None else ''}")
     print(f"meets targets: {'yes' if figures['meets_targets'] else 'NO'}")
+    print(describe(figures["machine"]))
     if config.json:
         print(json.dumps(figures))
     return 0

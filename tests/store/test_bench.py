@@ -22,6 +22,11 @@ def test_bench_store_prints_a_table_and_one_json_line(
     figures = json.loads(out[-1])
     assert figures["steps"] == 3 and figures["record_ms_per_step"] > 0
     assert figures["read_episode_ms"] > 0 and "meets_targets" in figures
+    # what the machine was like, to read the figures against another day's
+    machine = figures["machine"]
+    assert machine["cores"] >= 1 and 0 <= machine["busy_pct"] <= 100
+    assert all(ms > 0 for ms in machine["reference_ms"])
+    assert any(line.startswith("machine: ") and "reference workload" in line for line in out)
     assert list((tmp_path / "bench").iterdir()) == []  # scratch database removed
 
 
