@@ -66,12 +66,16 @@ from backend.store.jobs import (
     update_job,
 )
 from backend.store.maintenance import (
+    BACKUPS_FOLDER,
+    BackupFile,
     BackupResult,
     PurgeCandidate,
     PurgeResult,
     StoreUsage,
     VacuumResult,
     backup,
+    backup_to_data_folder,
+    list_backups,
     purge_candidates,
     purge_episodes,
     store_usage,
@@ -85,9 +89,11 @@ from backend.store.schema import SCHEMA_VERSION
 from backend.store.steps import frame_index, get_frame, get_steps
 
 __all__ = [
+    "BACKUPS_FOLDER",
     "DEFAULT_FILE_NAME",
     "INTERRUPTED",
     "SCHEMA_VERSION",
+    "BackupFile",
     "BackupResult",
     "Calibration",
     "Conflict",
@@ -124,6 +130,7 @@ __all__ = [
     "annotate_episode",
     "append_step",
     "backup",
+    "backup_to_data_folder",
     "begin_episode",
     "correct_switch_step",
     "create_calibration",
@@ -144,6 +151,7 @@ __all__ = [
     "get_model",
     "get_steps",
     "label_corrections",
+    "list_backups",
     "list_calibrations",
     "list_datasets",
     "list_episodes",

@@ -15,6 +15,7 @@ every episode either whole or purged.
 from __future__ import annotations
 
 import logging
+import re
 import shutil
 import tempfile
 import time
@@ -24,6 +25,7 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
+from backend.datadir import resolve_inside
 from backend.store import values as v
 from backend.store.database import Store
 from backend.store.episodes import require_episode
@@ -350,3 +352,51 @@ def backup(store: Store, target: Path | str) -> BackupResult:
     seconds = time.perf_counter() - t0
     log.info("store backed up to %s (%d episodes) in %.1f s", target, episodes, seconds)
     return BackupResult(str(target), target.stat().st_size, int(episodes), seconds)
+
+
+#: the data folder's subfolder that backups taken from the API and the browser go to
+BACKUPS_FOLDER = "backups"
+#: what a backup's name may be (its file is ``<data>/backups/<name>.db``)
+BACKUP_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
+
+
+def backup_to_data_folder(
+    store: Store, data_dir: Path | str, name: str | None = None
+) -> BackupResult:
+    """:func:`backup` to ``<data_dir>/backups/<name>.db``; without a name, one from the
+    time (``studio-20261221-101500``, UTC). The result's path is the file's."""
+    if name is None:
+        name = "studio-" + datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
+    if not BACKUP_NAME.match(name):
+        raise InvalidValue(
+            "name",
+            f"{name!r}: use 1-64 letters, digits, '.', '_' or '-', starting with a letter or digit",
+        )
+    try:  # a backups folder that is a link out of the data folder is refused
+        target = resolve_inside(Path(data_dir), BACKUPS_FOLDER, f"{name}.db")
+    except ValueError as exc:
+        raise InvalidValue("name", str(exc)) from None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    return backup(store, target)
+
+
+@dataclass(frozen=True)
+class BackupFile:
+    name: str
+    file_bytes: int
+    #: when it was written, ISO 8601 UTC
+    modified: str
+
+
+def list_backups(data_dir: Path | str) -> list[BackupFile]:
+    """The backups in ``<data_dir>/backups``, newest first (half-written ones left out)."""
+    folder = Path(data_dir) / BACKUPS_FOLDER
+    found = []
+    for path in folder.glob("*.db") if folder.is_dir() else ():
+        try:
+            stat = path.stat()
+        except OSError:  # removed while we looked
+            continue
+        when = datetime.fromtimestamp(stat.st_mtime, UTC).isoformat(timespec="seconds")
+        found.append((stat.st_mtime, BackupFile(path.stem, stat.st_size, when)))
+    return [b for _t, b in sorted(found, key=lambda tb: -tb[0])]

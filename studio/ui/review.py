@@ -9,7 +9,7 @@ base frame), the commanded action's translation (m, tool frame; 0 for raw demos,
 label (1 = tactile), the STS contact flag and, on the twin, the true finger contact.
 Labelling: outcome, failure reason, notes, review flag; soft delete with a reason,
 restore, purge a deleted episode (its steps and frames, for good; pressed twice); export
-to ``<data>/exports``. The complete episodes matching the filters can be
+to ``<data>/exports``; the store's disk use and a backup (:mod:`studio.ui.store_disk`). The complete episodes matching the filters can be
 saved as a named dataset (for the Train tab) and exported (LeRobot v3.0, robomimic:
 :mod:`studio.ui.dataset_export`).
 """
@@ -30,6 +30,7 @@ from studio.ui import forms
 from studio.ui.dataset_export import DatasetExport
 from studio.ui.review_deformation import DeformationReview
 from studio.ui.session import CONFIRM_S
+from studio.ui.store_disk import StoreDisk
 
 if TYPE_CHECKING:
     from backend.rig.snapshot import Snapshot
@@ -165,6 +166,7 @@ class ReviewPanel:
             self.purge = gui.add_button("Purge (free disk)", color="red")
             self.export = gui.add_button("Export")
             self.manage_error = forms.InlineError(gui)
+        self.disk = StoreDisk(gui, session)
         self.current: st.Episode | None = None
         self.signals: EpisodeSignals | None = None
         self.search.on_click(lambda _: self.run_search())
@@ -247,6 +249,7 @@ class ReviewPanel:
         self.session.app.broadcast_refresh("datasets")
 
     def on_store_changed(self, what: str) -> None:
+        self.disk.on_store_changed(what)
         if what == "episodes":
             self.run_search(open_first=self.current is None)
         if what == "datasets":
@@ -453,6 +456,7 @@ class ReviewPanel:
         self._change(lambda i: st.purge_episodes(self.session.store, episode_ids=[i]))
         if self.current is not None and self.current.purged_at:
             self.session.notify("Purged", f"episode {ep.id}: steps and frames removed")
+            self.session.app.broadcast_refresh("store")
 
     def _change(self, action) -> None:
         """Apply a store change to the open episode, reopen it and tell every browser."""

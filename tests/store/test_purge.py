@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -181,3 +182,40 @@ def test_a_backup_is_a_whole_copy_taken_while_recording(store: st.Store, tmp_pat
         st.backup(store, store.path)
     with pytest.raises(st.InvalidValue, match="does not exist"):
         st.backup(store, tmp_path / "nowhere" / "x.db")
+
+
+def test_backups_in_the_data_folder_are_named_by_time_and_listed_newest_first(
+    store: st.Store, tmp_path: Path
+) -> None:
+    from studio.ui.store_disk import summary
+
+    data = tmp_path / "lab"
+    data.mkdir()
+    assert st.list_backups(data) == []
+    three_in_a_dataset(store)
+    first = st.backup_to_data_folder(store, data, "before-upgrade")
+    assert Path(first.path) == data / "backups" / "before-upgrade.db"
+    stamped = st.backup_to_data_folder(store, data)  # no name: the time
+    assert Path(stamped.path).name.startswith("studio-20")
+    os.utime(first.path, (1e9, 1e9))  # the named one is the older
+    listed = st.list_backups(data)
+    assert [b.name for b in listed] == [Path(stamped.path).stem, "before-upgrade"]
+    assert listed[0].file_bytes == stamped.file_bytes and listed[1].modified.startswith("2001")
+    for bad in ("../x", "", "a/b", ".hidden", "x" * 65):
+        with pytest.raises(st.InvalidValue, match="letters, digits"):
+            st.backup_to_data_folder(store, data, bad)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (data / "backups").rename(tmp_path / "old-backups")
+    (data / "backups").symlink_to(elsewhere)  # a link out of the data folder
+    with pytest.raises(st.InvalidValue, match="leaves the data folder"):
+        st.backup_to_data_folder(store, data, "x")
+    assert list(elsewhere.iterdir()) == []
+
+    # the Review tab's line about it
+    text = summary(st.store_usage(store), {"jobs": 2_000_000}, listed)
+    assert "3 episodes" in text and "jobs 2.0 MB" in text
+    assert "2 backups in `backups/`" in text and f"newest `{listed[0].name}`" in text
+    st.delete_episode(store, episode_id=1, reason="bad start")
+    text = summary(st.store_usage(store), {}, [])
+    assert "deleted but not purged: 1 episode, " in text and "no backups yet" in text

@@ -116,3 +116,35 @@ def test_review_shows_failed_rollout_frames_and_plots(open_page, ui_studio):
     removed = page.get_by_text("its steps and frames were removed").filter(visible=True).first
     removed.scroll_into_view_if_needed()
     shot(page, "review-purged")
+
+
+def test_review_backs_the_store_up_and_every_browser_sees_it(open_page, ui_studio):
+    """Store file (disk): the store's size and the data folder's; "Back up now" writes a
+    whole copy into <data>/backups while the studio runs, and a second browser watching
+    the same folder is told of it."""
+    studio = ui_studio[0]
+    _failed_rollout(studio.rig, studio.store)  # something to back up, run alone too
+    backups = studio.data_dir / st.BACKUPS_FOLDER
+    before = set(backups.glob("*.db")) if backups.is_dir() else set()
+    page, watcher = open_page(), open_page()
+    for p in (page, watcher):
+        tab(p, "Review")
+        p.get_by_text("Store file (disk)").filter(visible=True).first.click()
+        wait_text(p, "free pages that new recordings reuse", timeout=20)
+    wait_text(watcher, "no backups yet" if not before else "newest", timeout=10)
+    click(page, "Back up now")
+    wait_text(page, "Backed up", timeout=60)  # the toast
+    (new,) = set(backups.glob("*.db")) - before
+    assert new.name.startswith("studio-")
+    copy = st.Store.open(new)  # a whole store: it opens and holds the episodes
+    try:
+        total = st.list_episodes(studio.store, include_deleted=True).total
+        assert st.list_episodes(copy, include_deleted=True).total == total > 0
+    finally:
+        copy.close()
+    for p in (page, watcher):  # both panels name the newest backup
+        wait_text(p, new.stem, timeout=20)
+    page.get_by_role("button", name="Back up now").filter(
+        visible=True
+    ).first.scroll_into_view_if_needed()
+    shot(page, "review-store-backup")

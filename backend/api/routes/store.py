@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict
+from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter
@@ -18,7 +19,7 @@ from backend.api.schemas.store import (
     StoreUsageOut,
     VacuumOut,
 )
-from backend.datadir import folder_usage, resolve_inside
+from backend.datadir import folder_usage
 
 router = APIRouter(prefix="/store", tags=["store"])
 
@@ -58,11 +59,6 @@ def vacuum(store: StoreDep) -> Any:
 def backup(store: StoreDep, data_dir: DataDirDep, body: BackupIn) -> Any:
     """A consistent copy of the store at ``<data>/backups/<name>.db`` (never overwritten),
     taken while the studio runs."""
-    try:
-        target = resolve_inside(data_dir, "backups", f"{body.name}.db")
-    except ValueError as exc:
-        raise st.InvalidValue("name", str(exc)) from None
-    target.parent.mkdir(parents=True, exist_ok=True)
-    result = asdict(st.backup(store, target))
-    result["path"] = str(target.relative_to(data_dir.resolve()))
+    result = asdict(st.backup_to_data_folder(store, data_dir, body.name))
+    result["path"] = str(Path(result["path"]).relative_to(data_dir.resolve()))
     return result

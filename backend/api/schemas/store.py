@@ -7,6 +7,7 @@ from typing import Annotated
 from pydantic import BaseModel, Field
 
 from backend.api.schemas.common import RequestBody, RowId
+from backend.store.maintenance import BACKUP_NAME
 
 
 class EpisodeUsage(BaseModel):
@@ -72,7 +73,7 @@ class VacuumOut(BaseModel):
 
 
 class BackupIn(RequestBody):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")] = Field(
+    name: Annotated[str, Field(pattern=BACKUP_NAME.pattern)] = Field(
         description="the backup's name: <data>/backups/<name>.db"
     )
 
