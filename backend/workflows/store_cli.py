@@ -169,8 +169,13 @@ def run_purge(cfg: StorePurgeConfig) -> int:
 
 @dataclass(frozen=True)
 class StoreBackupConfig:
-    path: Path = field(
-        metadata={"help": "the backup file to write (never overwritten)", "positional": True}
+    path: Path | None = field(
+        default=None,
+        metadata={
+            "help": "the backup file to write (never overwritten); without one, "
+            "<data>/backups/studio-<UTC time>.db, where the browser's backups go too",
+            "positional": True,
+        },
     )
     data: Path | None = field(default=None, metadata=DATA)
     json: bool = field(default=False, metadata=JSON)
@@ -181,7 +186,10 @@ def run_backup(cfg: StoreBackupConfig) -> int:
 
     with _existing_store(cfg.data) as store:
         try:
-            result = st.backup(store, cfg.path)
+            if cfg.path is None:
+                result = st.backup_to_data_folder(store, Path(store.path).parent)
+            else:
+                result = st.backup(store, cfg.path)
         except st.StoreError as exc:
             raise ConfigError(str(exc)) from None
     print(

@@ -64,3 +64,7 @@ def test_store_backup_writes_a_copy_once(
     with pytest.raises(SystemExit) as exit_:
         main(["store", "backup", str(target), "--data", str(store_path.parent)])
     assert exit_.value.code == 2 and "already exists" in capsys.readouterr().err
+    # without a file: into the data folder's backups, where the browser lists them
+    assert main(["store", "backup", "--data", str(store_path.parent)]) == 0
+    (made,) = st.list_backups(store_path.parent)
+    assert made.name.startswith("studio-") and made.name in capsys.readouterr().out
