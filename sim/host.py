@@ -3,11 +3,12 @@ against another day's or another machine's.
 
 The benchmarks report wall-clock medians, and on a shared machine those move with the
 host: on the 2-core development machine the same unchanged code measured 1.5-2x
-slower on one day than on another, with a load average under 1 and no steal time
-showing. A load average alone does not tell those days apart, so every benchmark also
-times a fixed reference workload (pure Python and small numpy operations, one
-thread, the mix of the per-frame code) at its start and end: a figure read beside it
-says whether the machine or the code changed.
+slower on one day than on another, with a load average under 1 and 1-5 % steal time.
+A load average alone does not tell those days apart, so every benchmark also times a
+fixed reference workload (pure Python and small numpy operations, one thread, the mix
+of the per-frame code) at its start and end. It is context, not a normaliser: there it
+read 3.7-9 ms, even within one minute (slower after an idle pause), so compare two
+runs' figures only where their reference times agree.
 
 Usage::
 
@@ -32,7 +33,8 @@ REFERENCE_NOTE = "reference workload, ms (lower is faster; compare runs by it)"
 
 def reference_ms(repeats: int = 15) -> float:
     """Median ms of a fixed single-threaded workload: a pure-Python loop and the small
-    whole-array numpy operations the per-frame code is made of (about 3 ms)."""
+    whole-array numpy operations the per-frame code is made of (4-9 ms on the 2-core
+    development machine)."""
     rows = np.random.default_rng(0).integers(0, 256, (120, 636), dtype=np.uint8)
     out = np.empty_like(rows)
     times = []
